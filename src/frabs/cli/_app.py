@@ -1,0 +1,116 @@
+"""The typer application, its error contract and its output helpers.
+
+Contract (DESIGN.md): with ``--json`` a command prints exactly one JSON object
+on stdout; progress and logs go to stderr; bad input exits non-zero with one
+line on stderr and no traceback; no partial output file is left behind (the
+commands write through :mod:`frabs.fileio`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import typer
+
+try:  # typer >= 0.25 vendors its own click
+    from typer._click import exceptions as click_exceptions
+except ImportError:  # pragma: no cover - older typer uses click itself
+    from click import exceptions as click_exceptions
+
+from frabs import __version__
+from frabs.errors import FrabsError
+
+app = typer.Typer(
+    name="frabs",
+    help="Road friction-aware anti-lock braking: simulate, learn, estimate, brake.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+JSON_OPTION = typer.Option(False, "--json", help="Print exactly one JSON object on stdout.")
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"frabs {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version_callback, is_eager=True, help="Show the version."
+    ),
+) -> None:
+    """Road friction-aware anti-lock braking: simulate, learn, estimate, brake."""
+
+
+def _plain(value: Any) -> Any:
+    """Convert numpy scalars/arrays and non-finite floats into JSON-safe values."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy scalar or array
+        return _plain(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def emit(payload: Mapping[str, Any], *, as_json: bool, summary: Callable[[], None] | None = None):
+    """Print the result of a command: one JSON object, or a readable summary."""
+    if as_json:
+        sys.stdout.write(json.dumps(_plain(payload), allow_nan=False) + "\n")
+        sys.stdout.flush()
+        return
+    if summary is not None:
+        summary()
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(show_header=False, box=None)
+    for key, value in _plain(payload).items():
+        if isinstance(value, float):
+            value = f"{value:.6g}"
+        table.add_row(str(key), str(value))
+    Console().print(table)
+
+
+def fail(message: str, code: int = 2) -> None:
+    """Print a one-line error on stderr and exit with ``code``."""
+    sys.stderr.write("error: " + " ".join(str(message).split()) + "\n")
+    sys.stderr.flush()
+    raise SystemExit(code)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``frabs`` console command."""
+    try:
+        code = app(args=argv, prog_name="frabs", standalone_mode=False)
+    except FrabsError as exc:
+        fail(str(exc), exc.exit_code)
+    except click_exceptions.NoArgsIsHelpError as exc:
+        sys.stdout.write(exc.format_message() + "\n")
+        raise SystemExit(0) from None
+    except click_exceptions.ClickException as exc:  # usage errors: unknown option, bad value
+        fail(exc.format_message(), exc.exit_code)
+    except typer.Exit as exc:
+        raise SystemExit(exc.exit_code) from None
+    except typer.Abort:
+        fail("aborted", 130)
+    except KeyboardInterrupt:
+        fail("interrupted", 130)
+    except Exception as exc:  # noqa: BLE001 - the contract forbids tracebacks
+        if os.environ.get("FRABS_DEBUG"):
+            raise
+        fail(f"internal error ({type(exc).__name__}): {exc}; rerun with FRABS_DEBUG=1 for details", 1)
+    raise SystemExit(code if isinstance(code, int) else 0)

@@ -1,0 +1,40 @@
+"""``frabs inspect``: size, rate, columns and ranges of a telemetry file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from frabs.cli._app import JSON_OPTION, app, emit
+
+
+@app.command()
+def inspect(
+    file: Path = typer.Argument(..., help="Telemetry file (.csv or .parquet)."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Validate a telemetry file and print its samples, duration, rate and column ranges."""
+    from frabs import telemetry
+
+    tel = telemetry.read_telemetry(file, required=("time",))
+    info = telemetry.summary(tel)
+
+    def show() -> None:
+        from rich.console import Console
+        from rich.table import Table
+
+        console = Console()
+        console.print(
+            f"{file}: {info['samples']} samples, {info['duration_s']:.6g} s at "
+            f"{info['rate_hz']:.6g} Hz"
+        )
+        table = Table("column", "unit", "min", "max")
+        for name in info["columns"]:
+            if name in info["min"]:
+                table.add_row(
+                    name, info["units"][name], f"{info['min'][name]:.6g}", f"{info['max'][name]:.6g}"
+                )
+        console.print(table)
+
+    emit(info, as_json=json_out, summary=show)

@@ -1,0 +1,31 @@
+"""Errors that the command line reports as one line and a non-zero exit."""
+
+from __future__ import annotations
+
+
+class FrabsError(Exception):
+    """A user-facing error: bad input, a corrupt file, an impossible option.
+
+    The message is a single line that names the problem (and the place: file,
+    column, row, key). The command line prints it on stderr and exits with 2.
+    """
+
+    exit_code = 2
+
+    def __init__(self, message: str) -> None:
+        super().__init__(" ".join(str(message).split()))
+
+
+class DependencyNotInstalled(FrabsError):
+    """An optional package that a feature needs is missing."""
+
+    def __init__(self, package: str, feature: str) -> None:
+        super().__init__(
+            f"{feature} needs the package '{package}': install it with pip install {package}"
+        )
+
+
+def require(condition: bool, message: str) -> None:
+    """Raise :class:`FrabsError` with ``message`` unless ``condition`` holds."""
+    if not condition:
+        raise FrabsError(message)

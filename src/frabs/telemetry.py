@@ -1,0 +1,422 @@
+"""One telemetry schema, CSV/Parquet input and output, validation of foreign logs.
+
+Every log that frabs writes or reads uses the column names and units of the
+paper authors' published telemetry (``shared/data/authors/README.md``) for the
+columns it shares with them, plus documented ground-truth columns that only a
+simulator can know. The format follows the file extension: ``.csv`` or
+``.parquet``. Floats are written at full precision, so a CSV -> Parquet -> CSV
+round trip is exact.
+
+Reading validates, and every failure is a :class:`~frabs.errors.FrabsError`
+whose one-line message names the file, the column and the row.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from frabs.errors import FrabsError
+from frabs.fileio import atomic_path
+
+#: Columns of the authors' logs, in their order, with unit and meaning.
+AUTHORS_COLUMNS: dict[str, tuple[str, str]] = {
+    "time": ("s", "sample time"),
+    "brake_pedal": ("0..1", "brake pedal position"),
+    "gas_pedal": ("0..1", "throttle pedal position"),
+    "speed": ("m/s", "measured vehicle longitudinal speed"),
+    "acc": ("m/s^2", "measured longitudinal acceleration (the MS-NN target)"),
+    "final_brake_tw_rr": ("N m", "brake torque applied at the rear-right wheel, negative = braking"),
+    "final_brake_tw_rl": ("N m", "brake torque applied at the rear-left wheel, negative = braking"),
+    "final_brake_tw_fr": ("N m", "brake torque applied at the front-right wheel, negative = braking"),
+    "final_brake_tw_fl": ("N m", "brake torque applied at the front-left wheel, negative = braking"),
+    "motor_torque": ("N m", "electric motor torque (motor shaft)"),
+    "f_rot_speed": (
+        "rad/s",
+        "front wheel rotational speed, axle mean (the authors' own unit is not documented)",
+    ),
+    "r_rot_speed": (
+        "rad/s",
+        "rear wheel rotational speed, axle mean (the authors' own unit is not documented)",
+    ),
+    "ABS_FRONT_ON_OFF": ("0/1", "front ABS active"),
+    "ABS_REAR_ON_OFF": ("0/1", "rear ABS active"),
+}
+
+#: Ground-truth and extra columns that frabs writes; a foreign log may omit them.
+EXTRA_COLUMNS: dict[str, tuple[str, str]] = {
+    "slope": ("rad", "road slope at the car, positive uphill (MS-NN input; 0 when absent)"),
+    "mu": ("-", "true road friction scale under the car, mean of the four contact patches"),
+    "x": ("m", "true position along the road"),
+    "y": ("m", "true lateral position"),
+    "vx": ("m/s", "true longitudinal speed (body frame)"),
+    "ax": ("m/s^2", "true longitudinal acceleration (body frame, dv_x/dt - yaw_rate*v_y)"),
+    "yaw_rate": ("rad/s", "true yaw rate"),
+    "slip_fl": ("-", "true longitudinal slip, front-left (negative = braking)"),
+    "slip_fr": ("-", "true longitudinal slip, front-right"),
+    "slip_rl": ("-", "true longitudinal slip, rear-left"),
+    "slip_rr": ("-", "true longitudinal slip, rear-right"),
+    "omega_fl": ("rad/s", "true wheel speed, front-left"),
+    "omega_fr": ("rad/s", "true wheel speed, front-right"),
+    "omega_rl": ("rad/s", "true wheel speed, rear-left"),
+    "omega_rr": ("rad/s", "true wheel speed, rear-right"),
+    "target_speed": ("m/s", "driver's target speed (NaN where the pedal is set directly)"),
+    "selected": ("-", "index of the road model selected by the estimator"),
+    "selected_road": ("name", "name of the road model selected by the estimator"),
+    "mu_hat": ("-", "estimated friction, sum of likelihood times road friction"),
+    "acc_pred": ("m/s^2", "predicted longitudinal acceleration"),
+}
+
+#: What a drive log must contain to be used as MS-NN input.
+REQUIRED_COLUMNS: tuple[str, ...] = (
+    "time",
+    "brake_pedal",
+    "gas_pedal",
+    "speed",
+    "acc",
+    "motor_torque",
+)
+
+#: Columns that hold text rather than numbers.
+STRING_COLUMNS = frozenset({"selected_road"})
+
+#: Columns holding flags or indices, resampled by nearest neighbour.
+DISCRETE_COLUMNS = frozenset({"ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "selected"})
+
+#: Plausible ranges that catch a wrong unit (km/h for m/s, percent for 0..1).
+PLAUSIBLE_RANGE: dict[str, tuple[float, float, str]] = {
+    "brake_pedal": (-0.05, 1.05, "expected 0..1 (a percentage?)"),
+    "gas_pedal": (-0.05, 1.05, "expected 0..1 (a percentage?)"),
+    "speed": (-20.0, 120.0, "expected m/s (km/h?)"),
+    "acc": (-60.0, 60.0, "expected m/s^2 (in g, or a unit slip?)"),
+    "slope": (-0.8, 0.8, "expected rad (degrees or percent?)"),
+}
+
+SUFFIXES = (".csv", ".parquet")
+
+#: Relative tolerance on sample spacing before a log is called non-uniform.
+RATE_TOLERANCE = 1e-3
+
+
+def column_unit(name: str) -> str:
+    """Unit of a known column (``likelihood_<road>`` included); '' if unknown."""
+    if name in AUTHORS_COLUMNS:
+        return AUTHORS_COLUMNS[name][0]
+    if name in EXTRA_COLUMNS:
+        return EXTRA_COLUMNS[name][0]
+    if name.startswith("likelihood_"):
+        return "-"
+    return ""
+
+
+@dataclass(frozen=True)
+class Telemetry:
+    """A validated log: a frame whose ``time`` column strictly increases.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        One row per sample, columns in the schema's units.
+    source : str
+        Where it came from (a path, or a description).
+    """
+
+    frame: pd.DataFrame
+    source: str = "<memory>"
+
+    @property
+    def samples(self) -> int:
+        """Number of rows."""
+        return len(self.frame)
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times [s]."""
+        return self.frame["time"].to_numpy(dtype=float)
+
+    @property
+    def rate_hz(self) -> float:
+        """Sample rate [Hz] from the median spacing (NaN for fewer than 2 samples)."""
+        if self.samples < 2:
+            return float("nan")
+        return float(1.0 / np.median(np.diff(self.time)))
+
+    @property
+    def duration_s(self) -> float:
+        """Time covered, ``samples / rate`` [s] (each sample stands for one period)."""
+        if self.samples < 2:
+            return 0.0
+        return float(self.samples / self.rate_hz)
+
+    def column(self, name: str, default: float | None = None) -> np.ndarray:
+        """One column as a float array; ``default`` fills a missing optional column."""
+        if name in self.frame.columns:
+            return self.frame[name].to_numpy(dtype=float)
+        if default is None:
+            raise FrabsError(f"{self.source}: missing column '{name}'")
+        return np.full(self.samples, float(default))
+
+    def has(self, name: str) -> bool:
+        """Whether the log has column ``name``."""
+        return name in self.frame.columns
+
+
+def _suffix(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise FrabsError(
+            f"{path}: unsupported file extension '{path.suffix}' (use .csv or .parquet)"
+        )
+    return suffix
+
+
+def _read_frame(path: Path) -> pd.DataFrame:
+    suffix = _suffix(path)
+    if not path.exists():
+        raise FrabsError(f"{path}: no such file")
+    if path.is_dir():
+        raise FrabsError(f"{path}: is a directory, expected a telemetry file")
+    try:
+        if suffix == ".csv":
+            frame = pd.read_csv(path, low_memory=False)
+        else:
+            frame = pd.read_parquet(path)
+    except pd.errors.EmptyDataError:
+        raise FrabsError(f"{path}: empty file") from None
+    except UnicodeDecodeError:
+        raise FrabsError(f"{path}: not a text CSV file (undecodable bytes)") from None
+    except Exception as exc:  # parser errors of pandas / pyarrow
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        kind = "CSV" if suffix == ".csv" else "Parquet"
+        raise FrabsError(f"{path}: cannot read as {kind}: {first}") from None
+    return frame
+
+
+def _check_header(frame: pd.DataFrame, source: str) -> None:
+    names = [str(c) for c in frame.columns]
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            raise FrabsError(f"{source}: duplicate column '{name}'")
+        seen.add(name)
+    # pandas renames a repeated CSV header 'a' to 'a.1'; catch that too.
+    for name in names:
+        base, dot, tail = name.rpartition(".")
+        if dot and tail.isdigit() and base in seen:
+            raise FrabsError(f"{source}: duplicate column '{base}'")
+
+
+def validate_frame(
+    frame: pd.DataFrame,
+    source: str,
+    *,
+    required: Iterable[str] = REQUIRED_COLUMNS,
+) -> pd.DataFrame:
+    """Check a raw frame against the schema; return it with numeric columns as float64.
+
+    Raises
+    ------
+    FrabsError
+        Missing required column, non-numeric cell, NaN or infinity, time not
+        strictly increasing, a value outside the plausible range of its unit.
+        The message names the column and the 1-based data row.
+    """
+    _check_header(frame, source)
+    frame = frame.copy()
+    frame.columns = [str(c) for c in frame.columns]
+    for name in required:
+        if name not in frame.columns:
+            raise FrabsError(f"{source}: missing required column '{name}'")
+    if len(frame) == 0:
+        raise FrabsError(f"{source}: no data rows")
+    for name in frame.columns:
+        if name in STRING_COLUMNS:
+            frame[name] = frame[name].astype(str)
+            continue
+        raw = frame[name]
+        if raw.dtype == bool:
+            raw = raw.astype(int)
+        values = pd.to_numeric(raw, errors="coerce")
+        bad = values.isna() & raw.notna()
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            raise FrabsError(
+                f"{source}: column '{name}' row {row + 1}: non-numeric value {raw.iloc[row]!r}"
+            )
+        array = values.to_numpy(dtype=float)
+        finite = np.isfinite(array)
+        if not finite.all():
+            row = int(np.flatnonzero(~finite)[0])
+            what = "NaN or empty" if np.isnan(array[row]) else "infinite value"
+            raise FrabsError(f"{source}: column '{name}' row {row + 1}: {what}")
+        if name in PLAUSIBLE_RANGE:
+            low, high, hint = PLAUSIBLE_RANGE[name]
+            outside = (array < low) | (array > high)
+            if outside.any():
+                row = int(np.flatnonzero(outside)[0])
+                raise FrabsError(
+                    f"{source}: column '{name}' row {row + 1}: value {array[row]:g} outside "
+                    f"[{low:g}, {high:g}], {hint}"
+                )
+        frame[name] = array
+    if "time" in frame.columns and len(frame) > 1:
+        dt = np.diff(frame["time"].to_numpy())
+        if (dt <= 0).any():
+            row = int(np.flatnonzero(dt <= 0)[0]) + 1
+            raise FrabsError(
+                f"{source}: column 'time' row {row + 1}: time not strictly increasing "
+                f"({frame['time'].iloc[row - 1]:g} then {frame['time'].iloc[row]:g})"
+            )
+    return frame
+
+
+def _check_rate(tel: Telemetry, expected_hz: float, resample: bool) -> Telemetry:
+    if tel.samples < 2:
+        raise FrabsError(f"{tel.source}: fewer than 2 samples, no sample rate")
+    dt = np.diff(tel.time)
+    median = float(np.median(dt))
+    uniform = float(np.max(np.abs(dt - median))) <= RATE_TOLERANCE * median
+    rate = 1.0 / median
+    if uniform and abs(rate - expected_hz) <= RATE_TOLERANCE * expected_hz:
+        return tel
+    if resample:
+        return resample_telemetry(tel, expected_hz)
+    if not uniform:
+        raise FrabsError(
+            f"{tel.source}: non-uniform sampling (time steps from {dt.min():g} to {dt.max():g} s); "
+            f"resample to {expected_hz:g} Hz with the resample option"
+        )
+    raise FrabsError(
+        f"{tel.source}: sample rate {rate:g} Hz, expected {expected_hz:g} Hz; "
+        f"resample with the resample option"
+    )
+
+
+def read_telemetry(
+    path: str | os.PathLike,
+    *,
+    required: Iterable[str] = REQUIRED_COLUMNS,
+    expected_rate_hz: float | None = None,
+    resample: bool = False,
+) -> Telemetry:
+    """Read and validate one log (``.csv`` or ``.parquet``).
+
+    Parameters
+    ----------
+    path
+        The file.
+    required
+        Columns that must be present (default: what the MS-NN needs).
+    expected_rate_hz
+        If given, the log must be uniformly sampled at this rate [Hz]; a
+        different or non-uniform rate is an error unless ``resample``.
+    resample
+        Resample to ``expected_rate_hz`` instead of failing on a rate mismatch.
+    """
+    path = Path(path)
+    frame = validate_frame(_read_frame(path), str(path), required=required)
+    tel = Telemetry(frame.reset_index(drop=True), str(path))
+    if expected_rate_hz is not None:
+        tel = _check_rate(tel, float(expected_rate_hz), resample)
+    return tel
+
+
+def resample_telemetry(tel: Telemetry, rate_hz: float) -> Telemetry:
+    """Resample a log onto a uniform grid at ``rate_hz`` starting at its first sample.
+
+    Continuous columns are low-pass filtered by a moving average over one new
+    period when downsampling (to limit aliasing of sensor noise), then
+    linearly interpolated; flags and indices take the nearest sample.
+    """
+    if not (np.isfinite(rate_hz) and rate_hz > 0):
+        raise FrabsError(f"resample rate must be positive, got {rate_hz!r}")
+    t = tel.time
+    period = 1.0 / rate_hz
+    count = int(np.floor((t[-1] - t[0]) / period + 1e-9)) + 1
+    grid = t[0] + period * np.arange(count)
+    old_dt = float(np.median(np.diff(t)))
+    width = max(1, int(round(period / old_dt)))
+    out: dict[str, np.ndarray] = {"time": grid}
+    for name in tel.frame.columns:
+        if name == "time":
+            continue
+        if name in STRING_COLUMNS or name in DISCRETE_COLUMNS:
+            index = np.clip(np.searchsorted(t, grid - 0.5 * old_dt), 0, len(t) - 1)
+            out[name] = tel.frame[name].to_numpy()[index]
+            continue
+        values = tel.frame[name].to_numpy(dtype=float)
+        if width > 1:
+            kernel = np.ones(width) / width
+            padded = np.concatenate([np.full(width - 1, values[0]), values])
+            values = np.convolve(padded, kernel, mode="valid")
+        out[name] = np.interp(grid, t, values)
+    return Telemetry(pd.DataFrame(out), f"{tel.source} (resampled to {rate_hz:g} Hz)")
+
+
+def read_many(
+    paths: Sequence[str | os.PathLike],
+    *,
+    required: Iterable[str] = REQUIRED_COLUMNS,
+    expected_rate_hz: float | None = None,
+    resample: bool = False,
+) -> list[Telemetry]:
+    """Read several logs with the same rules (each stays separate)."""
+    if not paths:
+        raise FrabsError("no telemetry file given")
+    required = tuple(required)
+    return [
+        read_telemetry(p, required=required, expected_rate_hz=expected_rate_hz, resample=resample)
+        for p in paths
+    ]
+
+
+def ordered_columns(names: Iterable[str]) -> list[str]:
+    """Authors' columns first in their order, then extras in schema order, then the rest."""
+    names = list(names)
+    known = list(AUTHORS_COLUMNS) + list(EXTRA_COLUMNS)
+    first = [c for c in known if c in names]
+    return first + sorted(c for c in names if c not in first)
+
+
+def write_telemetry(data: pd.DataFrame | Mapping[str, np.ndarray], path: str | os.PathLike) -> Path:
+    """Write a log atomically; the format follows the extension.
+
+    Floats are written with the shortest representation that reads back to
+    the same double, so CSV and Parquet hold identical values.
+    """
+    path = Path(path)
+    suffix = _suffix(path)
+    frame = data if isinstance(data, pd.DataFrame) else pd.DataFrame(dict(data))
+    if "time" not in frame.columns:
+        raise FrabsError(f"{path}: a telemetry file needs a 'time' column")
+    frame = frame[ordered_columns(frame.columns)]
+    with atomic_path(path) as tmp:
+        if suffix == ".csv":
+            frame.to_csv(tmp, index=False)
+        else:
+            frame.to_parquet(tmp, index=False, engine="pyarrow")
+    return path
+
+
+def summary(tel: Telemetry) -> dict:
+    """What ``frabs inspect`` prints: size, rate and per-column min/max."""
+    ranges = {}
+    for name in tel.frame.columns:
+        if name in STRING_COLUMNS:
+            continue
+        values = tel.frame[name].to_numpy(dtype=float)
+        ranges[name] = {"min": float(values.min()), "max": float(values.max())}
+    return {
+        "samples": tel.samples,
+        "duration_s": tel.duration_s,
+        "rate_hz": tel.rate_hz,
+        "columns": list(tel.frame.columns),
+        "units": {name: column_unit(name) for name in tel.frame.columns},
+        "min": {k: v["min"] for k, v in ranges.items()},
+        "max": {k: v["max"] for k, v in ranges.items()},
+    }
