@@ -31,10 +31,19 @@ AUTHORS_COLUMNS: dict[str, tuple[str, str]] = {
     "gas_pedal": ("0..1", "throttle pedal position"),
     "speed": ("m/s", "measured vehicle longitudinal speed"),
     "acc": ("m/s^2", "measured longitudinal acceleration (the MS-NN target)"),
-    "final_brake_tw_rr": ("N m", "brake torque applied at the rear-right wheel, negative = braking"),
+    "final_brake_tw_rr": (
+        "N m",
+        "brake torque applied at the rear-right wheel, negative = braking",
+    ),
     "final_brake_tw_rl": ("N m", "brake torque applied at the rear-left wheel, negative = braking"),
-    "final_brake_tw_fr": ("N m", "brake torque applied at the front-right wheel, negative = braking"),
-    "final_brake_tw_fl": ("N m", "brake torque applied at the front-left wheel, negative = braking"),
+    "final_brake_tw_fr": (
+        "N m",
+        "brake torque applied at the front-right wheel, negative = braking",
+    ),
+    "final_brake_tw_fl": (
+        "N m",
+        "brake torque applied at the front-left wheel, negative = braking",
+    ),
     "motor_torque": ("N m", "electric motor torque (motor shaft)"),
     "f_rot_speed": (
         "rad/s",

@@ -1,6 +1,6 @@
 """The ``frabs`` command line. Each command lives in its own module."""
 
+from frabs.cli import inspect_cmd, sim_cmds  # noqa: F401  (registers commands)
 from frabs.cli._app import app, main
-from frabs.cli import inspect_cmd  # noqa: F401  (registers commands)
 
 __all__ = ["app", "main"]

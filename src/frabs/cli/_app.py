@@ -112,5 +112,7 @@ def main(argv: list[str] | None = None) -> None:
     except Exception as exc:  # noqa: BLE001 - the contract forbids tracebacks
         if os.environ.get("FRABS_DEBUG"):
             raise
-        fail(f"internal error ({type(exc).__name__}): {exc}; rerun with FRABS_DEBUG=1 for details", 1)
+        fail(
+            f"internal error ({type(exc).__name__}): {exc}; rerun with FRABS_DEBUG=1 for details", 1
+        )
     raise SystemExit(code if isinstance(code, int) else 0)

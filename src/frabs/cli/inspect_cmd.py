@@ -33,7 +33,10 @@ def inspect(
         for name in info["columns"]:
             if name in info["min"]:
                 table.add_row(
-                    name, info["units"][name], f"{info['min'][name]:.6g}", f"{info['max'][name]:.6g}"
+                    name,
+                    info["units"][name],
+                    f"{info['min'][name]:.6g}",
+                    f"{info['max'][name]:.6g}",
                 )
         console.print(table)
 

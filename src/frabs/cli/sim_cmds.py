@@ -1,0 +1,107 @@
+"""``frabs tire`` and ``frabs simulate``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import typer
+
+from frabs.cli._app import JSON_OPTION, app, emit
+from frabs.errors import FrabsError
+
+
+@app.command()
+def tire(
+    road: str = typer.Option("dry", "--road", help="dry, wet, snow, ice or a friction value."),
+    load: float = typer.Option(None, "--load", help="Vertical load [N] (default: nominal)."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Braking side of the Magic Formula longitudinal curve on a road."""
+    from frabs.road import parse_surface
+    from frabs.vehicle.tire import Tire
+
+    surface = parse_surface(road)
+    model = Tire()
+    if load is not None and not (math.isfinite(load) and load > 0):
+        raise FrabsError(f"--load must be a positive load in N, got {load:g}")
+    fz = model.nominal_load if load is None else load
+    result = {"road": surface.name, "mu_road": surface.mu, "load_n": fz}
+    result.update(model.braking_characteristics(surface.mu, fz))
+    emit(result, as_json=json_out)
+
+
+def _check_option(ok: bool, message: str) -> None:
+    if not ok:
+        raise FrabsError(message)
+
+
+@app.command()
+def simulate(
+    scenario: str = typer.Option(
+        "straight-brake", "--scenario", help="Built-in scenario name or a .toml/.yaml file."
+    ),
+    road: str = typer.Option(None, "--road", help="Road: dry, wet, snow, ice or a friction value."),
+    v0: float = typer.Option(None, "--v0", help="Initial speed [m/s] (straight-brake)."),
+    pedal: float = typer.Option(None, "--pedal", help="Brake pedal 0..1 (straight-brake)."),
+    abs_mode: str = typer.Option(None, "--abs", help="ABS: off."),
+    friction: str = typer.Option(
+        None, "--friction", help='Friction along the road, "x0:mu0,x1:mu1,..." [m:-].'
+    ),
+    out: Path = typer.Option(None, "--out", help="Telemetry file to write (.csv or .parquet)."),
+    seed: int = typer.Option(0, "--seed", help="Sensor-noise seed."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Run a scenario on the simulated car and write its telemetry."""
+    from frabs import scenarios
+    from frabs.road import parse_surface
+    from frabs.telemetry import SUFFIXES, write_telemetry
+    from frabs.vehicle.simulator import simulate as run
+
+    if v0 is not None:
+        _check_option(
+            math.isfinite(v0) and 0.0 <= v0 <= 70.0, f"--v0 must be in 0..70 m/s, got {v0:g}"
+        )
+    if pedal is not None:
+        _check_option(
+            math.isfinite(pedal) and 0.0 <= pedal <= 1.0, f"--pedal must be in 0..1, got {pedal:g}"
+        )
+    if road is not None:
+        parse_surface(road)  # a one-line error for an unknown road or a friction out of range
+    if out is not None and out.suffix.lower() not in SUFFIXES:
+        raise FrabsError(f"--out {out}: use a .csv or .parquet file")
+    raw, source = scenarios.load_raw(scenario)
+    if friction is not None:
+        raw = scenarios.with_friction(raw, scenarios.parse_friction_profile(friction))
+    overrides = {"v0": v0, "pedal": pedal, "road": road, "abs": abs_mode}
+    if friction is not None and road is not None:
+        raise FrabsError("give either --road or --friction, not both")
+    if friction is not None:
+        overrides.pop("road")
+    params = raw.get("parameters", {})
+    if abs_mode is not None and "abs" not in params:
+        raw = dict(raw, abs=abs_mode)
+        overrides.pop("abs")
+    scen = scenarios.resolve(raw, source, **overrides)
+    if scen.abs != "off":
+        raise FrabsError(f"--abs {scen.abs}: ABS modes other than 'off' are not available yet")
+    result = run(scen, seed=seed)
+    if out is not None:
+        write_telemetry(result.telemetry, out)
+    payload = {
+        "scenario": scen.name,
+        "road": "profile" if friction is not None else scen.road_label,
+        "abs": scen.abs,
+        "seed": seed,
+        "braking_distance_m": result.braking_distance_m,
+        "brake_start_x_m": result.events[0].start_x if result.events else None,
+        "braking_events": [e.as_dict() for e in result.events],
+        "duration_s": result.duration_s,
+        "samples": result.samples,
+        "wall_s": result.wall_s,
+        "real_time_factor": result.real_time_factor,
+        "max_slip": result.max_slip,
+        "wheel_lock": result.wheel_lock,
+        "out": str(out) if out is not None else None,
+    }
+    emit(payload, as_json=json_out)

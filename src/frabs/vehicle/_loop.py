@@ -1,0 +1,372 @@
+"""The compiled fixed-step simulation loop (private; use :mod:`frabs.vehicle.simulator`).
+
+Everything runs inside one numba function: road lookup, driver, actuators,
+sensors, the controller hook, the vehicle step, braking-event detection and
+logging. Inputs are plain arrays so the function compiles once.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+
+import numba as nb
+import numpy as np
+
+from frabs.driver import MODE_SPEED, pid_pedal, program_at
+from frabs.vehicle.dynamics import N_WORK, WORK_AX, step
+from frabs.vehicle.hooks import N_MEAS, Meas, controller_step
+from frabs.vehicle.params import SP, VP
+from frabs.vehicle.powertrain import motor_torque_limit
+from frabs.vehicle.sensors import normal
+from frabs.vehicle.states import KAPPA0, OMEGA0, S, U
+
+#: Columns of the log, in telemetry names (``frabs.telemetry``).
+LOG_COLUMNS = (
+    "time",
+    "brake_pedal",
+    "gas_pedal",
+    "speed",
+    "acc",
+    "final_brake_tw_rr",
+    "final_brake_tw_rl",
+    "final_brake_tw_fr",
+    "final_brake_tw_fl",
+    "motor_torque",
+    "f_rot_speed",
+    "r_rot_speed",
+    "ABS_FRONT_ON_OFF",
+    "ABS_REAR_ON_OFF",
+    "slope",
+    "mu",
+    "x",
+    "y",
+    "vx",
+    "ax",
+    "yaw_rate",
+    "slip_fl",
+    "slip_fr",
+    "slip_rl",
+    "slip_rr",
+    "omega_fl",
+    "omega_fr",
+    "omega_rl",
+    "omega_rr",
+    "target_speed",
+)
+L = IntEnum("L", [(name.upper(), i) for i, name in enumerate(LOG_COLUMNS)])
+
+
+class Opt(IntEnum):
+    """Index of each loop option."""
+
+    DT = 0  # [s] step
+    N_STEPS = 1  # maximum number of steps
+    LOG_EVERY = 2  # steps between log rows
+    DRIVER_EVERY = 3  # steps between driver updates
+    STOP_ON_STANDSTILL = 4  # 1: end the run hold_time after the first stop from braking
+    HOLD_TIME = 5  # [s]
+    EVENT_PEDAL = 6  # brake pedal that starts a braking event
+    LOCK_SPEED = 7  # [m/s] slip statistics count above this speed (15 km/h)
+    STANDSTILL_SPEED = 8  # [m/s] a braking event ends below this speed
+    BRAKE_DELAY_STEPS = 9  # pure delay of the brake hydraulics, in steps
+    CONTROLLER = 10  # controller kind (frabs.vehicle.hooks)
+
+
+N_OPT = len(Opt)
+
+
+class Ev(IntEnum):
+    """Fields of a braking event."""
+
+    START_T = 0  # [s]
+    START_S = 1  # [m] odometer at the start
+    V0 = 2  # [m/s] true speed at the start
+    END_T = 3  # [s]
+    END_S = 4  # [m] odometer at the end
+    MAX_SLIP = 5  # [-] largest wheel-slip magnitude above the lock speed
+    LOCKED = 6  # 1 if any slip magnitude passed 0.95 above the lock speed
+    STOPPED = 7  # 1 if the event ended at standstill (else by pedal release)
+    START_X = 8  # [m] road position at the start
+
+
+N_EV = len(Ev)
+MAX_EVENTS = 32
+#: A braking event starts only above this true speed [m/s] (so the rocking of a
+#: stopped car under a held brake is not an event).
+EVENT_MIN_SPEED = 1.0
+LOCK_SLIP = 0.95
+
+
+class Sm(IntEnum):
+    """Fields of the run summary."""
+
+    STEPS = 0
+    MAX_SLIP = 1
+    LOCKED = 2
+    EVENTS = 3
+    ODOMETER = 4
+
+
+N_SUMMARY = len(Sm)
+
+
+@nb.njit(cache=True, inline="always")
+def _interp(xs, ys, x, hint, k):
+    """Piecewise-linear y(x), held beyond the ends; hint[k] caches the segment."""
+    n = xs.shape[0]
+    if n == 1 or x <= xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    i = hint[k]
+    while i > 0 and xs[i] > x:
+        i -= 1
+    while i + 2 < n and xs[i + 1] <= x:
+        i += 1
+    hint[k] = i
+    f = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return ys[i] + f * (ys[i + 1] - ys[i])
+
+
+@nb.njit(cache=True)
+def run(
+    x,
+    vp,
+    tp,
+    sp,
+    road_x,
+    road_mu_left,
+    road_mu_right,
+    slope_x,
+    slope_theta,
+    drv_t,
+    drv_mode,
+    drv_value,
+    steer_t,
+    steer_value,
+    gains,
+    ctrl_params,
+    ctrl_state,
+    opt,
+    rng,
+    log,
+    events,
+    summary,
+):
+    """Simulate until ``N_STEPS`` steps or the stop rule; fill ``log``, ``events``, ``summary``.
+
+    ``x`` (23 states) is advanced in place. Returns the number of log rows.
+    """
+    h = opt[Opt.DT]
+    n_steps = int(opt[Opt.N_STEPS])
+    log_every = int(opt[Opt.LOG_EVERY])
+    driver_every = int(opt[Opt.DRIVER_EVERY])
+    kind = int(opt[Opt.CONTROLLER])
+    delay = int(opt[Opt.BRAKE_DELAY_STEPS])
+    lock_speed = opt[Opt.LOCK_SPEED]
+    event_pedal = opt[Opt.EVENT_PEDAL]
+    noisy = sp[SP.ENABLED] > 0.0
+    w = np.zeros(N_WORK)
+    u = np.zeros(5)
+    mu = np.empty(4)
+    hint = np.zeros(8, dtype=np.int64)
+    drv_hint = np.zeros(1, dtype=np.int64)
+    steer_hint = np.zeros(1, dtype=np.int64)
+    pid = np.zeros(3)
+    pid[2] = np.nan  # the driver's speed filter starts at the first reading
+    meas = np.zeros(N_MEAS)
+    requested = np.zeros(4)
+    command = np.zeros(4)
+    flags = np.zeros(2)
+    ring = np.zeros((max(delay, 1), 4))
+    brake = np.zeros(4)
+    motor = 0.0
+    decay_b = math.exp(-h / vp[VP.BRAKE_TIME_CONSTANT])
+    decay_m = math.exp(-h / vp[VP.MOTOR_TIME_CONSTANT])
+    g_ratio = vp[VP.GEAR_RATIO]
+    # per-run sensor offsets
+    bias_v = normal(rng) * sp[SP.SPEED_BIAS] if noisy else 0.0
+    bias_a = normal(rng) * sp[SP.ACC_BIAS] if noisy else 0.0
+    pedal = 0.0
+    target = np.nan
+    throttle = 0.0
+    brake_pedal = 0.0
+    odometer = 0.0
+    max_slip = 0.0
+    locked = 0.0
+    n_events = 0
+    in_event = False
+    stop_at = -1
+    rows = 0
+    theta = 0.0
+    mode, value, slope_v = drv_mode[0], drv_value[0], 0.0
+    k = 0
+    while k < n_steps:
+        t = k * h
+        # ---- road under each wheel and slope at the centre of mass
+        psi = x[S.YAW]
+        cp = math.cos(psi)
+        spsi = math.sin(psi)
+        for i in range(4):
+            xi = vp[VP.LF] if i < 2 else -vp[VP.LR]
+            yi = 0.5 * (vp[VP.TRACK_FRONT] if i < 2 else vp[VP.TRACK_REAR])
+            if i % 2 == 1:
+                yi = -yi
+            gx = x[S.X] + xi * cp - yi * spsi
+            profile = road_mu_left if i % 2 == 0 else road_mu_right
+            mu[i] = _interp(road_x, profile, gx, hint, i)
+        theta = _interp(slope_x, slope_theta, x[S.X], hint, 4)
+        # ---- driver (PID or direct pedal) at its own rate
+        if k % driver_every == 0:
+            mode, value, slope_v = program_at(t, drv_t, drv_mode, drv_value, drv_hint)
+            if mode == MODE_SPEED:
+                target = value
+                v_meas = x[S.VX] + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
+                pedal = pid_pedal(pid, gains, vp, value, slope_v, v_meas, driver_every * h)
+            else:
+                target = np.nan
+                pedal = min(1.0, max(-1.0, value))
+                pid[0] = 0.0  # tracking resumes with a fresh integral and filter
+                pid[1] = pedal
+                pid[2] = np.nan
+            throttle = pedal if pedal > 0.0 else 0.0
+            brake_pedal = -pedal if pedal < 0.0 else 0.0
+        u[U.STEER_D] = _interp(steer_t, steer_value, t, steer_hint, 0)
+        # ---- motor: torque and power limits, first-order lag
+        omega_m = g_ratio * 0.5 * (x[S.OMEGA_RL] + x[S.OMEGA_RR])
+        motor_req = throttle * motor_torque_limit(vp, omega_m)
+        motor = motor_req + (motor - motor_req) * decay_m
+        # ---- brake request and controller hook
+        tmax_f = vp[VP.BRAKE_TORQUE_MAX_FRONT]
+        tmax_r = vp[VP.BRAKE_TORQUE_MAX_REAR]
+        requested[0] = brake_pedal * tmax_f
+        requested[1] = brake_pedal * tmax_f
+        requested[2] = brake_pedal * tmax_r
+        requested[3] = brake_pedal * tmax_r
+        if kind != 0:
+            meas[Meas.TIME] = t
+            meas[Meas.SPEED] = (
+                x[S.VX] + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
+            )
+            meas[Meas.ACC] = (
+                w[WORK_AX] + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
+            )
+            for i in range(4):
+                meas[Meas.OMEGA_FL + i] = x[OMEGA0 + i] + (
+                    normal(rng) * sp[SP.WHEEL_SPEED_NOISE] if noisy else 0.0
+                )
+            meas[Meas.BRAKE_PEDAL] = brake_pedal
+            meas[Meas.MOTOR_TORQUE] = motor
+            meas[Meas.SLOPE] = theta
+            meas[Meas.TRUE_MU] = 0.25 * (mu[0] + mu[1] + mu[2] + mu[3])
+        controller_step(kind, ctrl_params, ctrl_state, meas, requested, command, flags)
+        # ---- brake hydraulics: pure delay then first-order lag
+        for i in range(4):
+            if delay > 0:
+                slot = k % delay
+                delayed = ring[slot, i]
+                ring[slot, i] = command[i]
+            else:
+                delayed = command[i]
+            brake[i] = delayed + (brake[i] - delayed) * decay_b
+        drive = 0.5 * motor * g_ratio
+        u[U.TORQUE_FL] = -brake[0]
+        u[U.TORQUE_FR] = -brake[1]
+        u[U.TORQUE_RL] = drive - brake[2]
+        u[U.TORQUE_RR] = drive - brake[3]
+        # ---- vehicle
+        speed_before = math.sqrt(x[S.VX] * x[S.VX] + x[S.VY] * x[S.VY])
+        step(x, u, vp, tp, mu, theta, h, w)
+        odometer += h * speed_before
+        k += 1
+        # ---- slip statistics and braking events
+        vx = x[S.VX]
+        if vx > lock_speed:
+            for i in range(4):
+                slip = abs(x[KAPPA0 + i])
+                if slip > max_slip:
+                    max_slip = slip
+                if slip > LOCK_SLIP:
+                    locked = 1.0
+                if in_event:
+                    e = n_events - 1
+                    if slip > events[e, Ev.MAX_SLIP]:
+                        events[e, Ev.MAX_SLIP] = slip
+                    if slip > LOCK_SLIP:
+                        events[e, Ev.LOCKED] = 1.0
+        if (
+            not in_event
+            and brake_pedal >= event_pedal
+            and vx > EVENT_MIN_SPEED
+            and n_events < MAX_EVENTS
+        ):
+            in_event = True
+            e = n_events
+            n_events += 1
+            events[e, Ev.START_T] = k * h
+            events[e, Ev.START_S] = odometer
+            events[e, Ev.START_X] = x[S.X]
+            events[e, Ev.V0] = vx
+            events[e, Ev.MAX_SLIP] = 0.0
+            events[e, Ev.LOCKED] = 0.0
+        elif in_event:
+            stopped = vx <= opt[Opt.STANDSTILL_SPEED]
+            if stopped or brake_pedal < 0.5 * event_pedal:
+                in_event = False
+                e = n_events - 1
+                events[e, Ev.END_T] = k * h
+                events[e, Ev.END_S] = odometer
+                events[e, Ev.STOPPED] = 1.0 if stopped else 0.0
+                if stopped and opt[Opt.STOP_ON_STANDSTILL] > 0.0 and stop_at < 0:
+                    stop_at = k + int(round(opt[Opt.HOLD_TIME] / h))
+        # ---- log
+        if k % log_every == 0 and rows < log.shape[0]:
+            row = log[rows]
+            rows += 1
+            row[L.TIME] = k * h
+            bp = brake_pedal + (normal(rng) * sp[SP.PEDAL_NOISE] if noisy else 0.0)
+            gp = throttle + (normal(rng) * sp[SP.PEDAL_NOISE] if noisy else 0.0)
+            row[L.BRAKE_PEDAL] = min(1.0, max(0.0, bp)) if brake_pedal > 0.0 else 0.0
+            row[L.GAS_PEDAL] = min(1.0, max(0.0, gp)) if throttle > 0.0 else 0.0
+            row[L.SPEED] = vx + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
+            row[L.ACC] = w[WORK_AX] + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
+            row[L.FINAL_BRAKE_TW_RR] = -brake[3]
+            row[L.FINAL_BRAKE_TW_RL] = -brake[2]
+            row[L.FINAL_BRAKE_TW_FR] = -brake[1]
+            row[L.FINAL_BRAKE_TW_FL] = -brake[0]
+            mt = motor + (normal(rng) * sp[SP.TORQUE_NOISE] if noisy else 0.0)
+            row[L.MOTOR_TORQUE] = max(mt, 0.0) if motor > 0.0 else 0.0
+            wn = sp[SP.WHEEL_SPEED_NOISE] if noisy else 0.0
+            row[L.F_ROT_SPEED] = 0.5 * (x[S.OMEGA_FL] + x[S.OMEGA_FR]) + (
+                normal(rng) * wn if noisy else 0.0
+            )
+            row[L.R_ROT_SPEED] = 0.5 * (x[S.OMEGA_RL] + x[S.OMEGA_RR]) + (
+                normal(rng) * wn if noisy else 0.0
+            )
+            row[L.ABS_FRONT_ON_OFF] = flags[0]
+            row[L.ABS_REAR_ON_OFF] = flags[1]
+            row[L.SLOPE] = theta
+            row[L.MU] = 0.25 * (mu[0] + mu[1] + mu[2] + mu[3])
+            row[L.X] = x[S.X]
+            row[L.Y] = x[S.Y]
+            row[L.VX] = vx
+            row[L.AX] = w[WORK_AX]
+            row[L.YAW_RATE] = x[S.YAW_RATE]
+            for i in range(4):
+                row[L.SLIP_FL + i] = x[KAPPA0 + i]
+                row[L.OMEGA_FL + i] = x[OMEGA0 + i]
+            row[L.TARGET_SPEED] = target
+        if stop_at >= 0 and k >= stop_at:
+            break
+    summary[Sm.STEPS] = k
+    summary[Sm.MAX_SLIP] = max_slip
+    summary[Sm.LOCKED] = locked
+    summary[Sm.EVENTS] = n_events
+    summary[Sm.ODOMETER] = odometer
+    if in_event:  # close an event still open at the end of the run
+        e = n_events - 1
+        events[e, Ev.END_T] = k * h
+        events[e, Ev.END_S] = odometer
+        events[e, Ev.STOPPED] = 0.0
+    return rows

@@ -1,0 +1,245 @@
+"""Run a scenario on the simulated car: ``simulate(scenario, ...) -> SimResult``.
+
+The work happens in one compiled loop (:mod:`frabs.vehicle._loop`) at a fixed
+step of 1 ms: road, driver, actuators, sensors, the controller hook, the
+vehicle step, braking events and the telemetry log at the scenario's rate.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from frabs.driver import PidGains, program_arrays
+from frabs.errors import FrabsError
+from frabs.scenarios import Scenario
+from frabs.vehicle import _loop
+from frabs.vehicle._loop import MAX_EVENTS, N_EV, N_OPT, N_SUMMARY, Ev, Opt, Sm
+from frabs.vehicle.dynamics import initial_state
+from frabs.vehicle.hooks import CTRL_NONE
+from frabs.vehicle.params import SensorParams, VehicleParams, sensor_array, tire_table
+from frabs.vehicle.sensors import rng_state
+
+#: Default integration step [s]; see :func:`frabs.vehicle.dynamics.step` for the scheme.
+DEFAULT_DT = 1e-3
+#: Speed above which slip statistics count [m/s]: 15 km/h, under which brake
+#: regulations (UN ECE R13-H, Annex 6) tolerate wheel lock.
+LOCK_SPEED = 15.0 / 3.6
+#: A braking event ends (the car is at standstill) below this speed [m/s].
+STANDSTILL_SPEED = 0.01
+
+
+@dataclass(frozen=True)
+class BrakingEvent:
+    """One braking event: from the pedal passing the scenario's threshold to standstill
+    (or to the pedal's release)."""
+
+    start_s: float  # [s] time of brake onset
+    v0: float  # [m/s] true speed at onset
+    distance_m: float  # [m] path length from onset to the end
+    duration_s: float  # [s]
+    max_slip: float  # [-] largest wheel-slip magnitude above 15 km/h
+    wheel_lock: bool  # a slip magnitude passed 0.95 above 15 km/h
+    stopped: bool  # ended at standstill (else by pedal release)
+    start_x: float  # [m] road position at onset
+
+    def as_dict(self) -> dict:
+        """The fields the command line reports."""
+        return {
+            "start_s": self.start_s,
+            "v0": self.v0,
+            "distance_m": self.distance_m,
+            "max_slip": self.max_slip,
+            "wheel_lock": self.wheel_lock,
+            "stopped": self.stopped,
+        }
+
+
+@dataclass
+class SimResult:
+    """What a run produced: telemetry, braking events and summary figures."""
+
+    scenario: Scenario
+    telemetry: pd.DataFrame
+    events: list[BrakingEvent]
+    max_slip: float  # [-] largest wheel-slip magnitude above 15 km/h
+    wheel_lock: bool  # any slip magnitude passed 0.95 above 15 km/h
+    duration_s: float  # [s] simulated time
+    wall_s: float  # [s] wall time of the compiled loop alone
+    final_state: np.ndarray = field(repr=False)
+    seed: int = 0
+
+    @property
+    def samples(self) -> int:
+        """Telemetry rows."""
+        return len(self.telemetry)
+
+    @property
+    def braking_distance_m(self) -> float | None:
+        """Sum of the event distances [m]; ``None`` without a braking event."""
+        if not self.events:
+            return None
+        return float(sum(e.distance_m for e in self.events))
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time over wall time of the loop."""
+        return self.duration_s / self.wall_s if self.wall_s > 0 else math.inf
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller for the loop's hook: its kind and its parameter and state arrays."""
+
+    kind: int = CTRL_NONE
+    params: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    state: np.ndarray = field(default_factory=lambda: np.zeros(1))
+
+
+def simulate(
+    scenario: Scenario,
+    vehicle: VehicleParams | None = None,
+    *,
+    sensors: SensorParams | None = None,
+    tire: dict[str, float] | None = None,
+    controller: Controller | None = None,
+    gains: PidGains | None = None,
+    seed: int = 0,
+    dt: float = DEFAULT_DT,
+) -> SimResult:
+    """Simulate ``scenario`` on the car ``vehicle`` and return telemetry and events.
+
+    Parameters
+    ----------
+    scenario
+        A resolved scenario (``frabs.scenarios.load``).
+    vehicle, sensors, tire
+        Car, sensor and tire parameters (defaults: the documented car).
+    controller
+        What runs in the loop's controller hook (default: none, the brake
+        torque follows the pedal).
+    gains
+        The driver's PID gain schedule.
+    seed
+        Seed of the sensor noise; the physics does not depend on it.
+    dt
+        Integration step [s]; the log rate must divide 1/dt.
+    """
+    vehicle = vehicle or VehicleParams()
+    sensors = sensors or SensorParams()
+    if not scenario.sensors:
+        from dataclasses import replace
+
+        sensors = replace(sensors, enabled=0.0)
+    controller = controller or Controller()
+    gains = gains or PidGains()
+    if not (dt > 0 and math.isfinite(dt)):
+        raise FrabsError(f"integration step must be positive, got {dt!r}")
+    log_every = round(1.0 / (scenario.log_rate_hz * dt))
+    if log_every < 1 or abs(log_every * dt * scenario.log_rate_hz - 1.0) > 1e-9:
+        raise FrabsError(
+            f"log rate {scenario.log_rate_hz:g} Hz is not a whole divisor of the "
+            f"{1.0 / dt:g} Hz loop"
+        )
+    driver_every = max(1, round(gains.period / dt))
+    n_steps = round(scenario.duration_s / dt)
+    vp = vehicle.to_array()
+    tp = tire_table(vehicle, tire)
+    sp = sensor_array(sensors)
+    x = initial_state(vp, scenario.initial_speed, float(scenario.slope_theta[0]))
+    drv_t, drv_mode, drv_value = program_arrays(scenario.program)
+    steer = np.array(scenario.steer, dtype=np.float64)
+    opt = np.zeros(N_OPT)
+    opt[Opt.DT] = dt
+    opt[Opt.N_STEPS] = n_steps
+    opt[Opt.LOG_EVERY] = log_every
+    opt[Opt.DRIVER_EVERY] = driver_every
+    opt[Opt.STOP_ON_STANDSTILL] = 1.0 if scenario.stop_on_standstill else 0.0
+    opt[Opt.HOLD_TIME] = scenario.hold_s
+    opt[Opt.EVENT_PEDAL] = scenario.event_pedal
+    opt[Opt.LOCK_SPEED] = LOCK_SPEED
+    opt[Opt.STANDSTILL_SPEED] = STANDSTILL_SPEED
+    opt[Opt.BRAKE_DELAY_STEPS] = round(vehicle.brake_delay / dt)
+    opt[Opt.CONTROLLER] = controller.kind
+    log = np.full((n_steps // log_every + 1, len(_loop.LOG_COLUMNS)), np.nan)
+    events = np.zeros((MAX_EVENTS, N_EV))
+    summary = np.zeros(N_SUMMARY)
+    rng = rng_state(seed)
+    ctrl_state = controller.state.copy()
+    args = [
+        x,
+        vp,
+        tp,
+        sp,
+        scenario.friction_x,
+        scenario.friction_left,
+        scenario.friction_right,
+        scenario.slope_x,
+        scenario.slope_theta,
+        drv_t,
+        drv_mode,
+        drv_value,
+        np.ascontiguousarray(steer[:, 0]),
+        np.ascontiguousarray(steer[:, 1]),
+        gains.table(),
+        controller.params,
+        ctrl_state,
+        opt,
+        rng,
+        log,
+        events,
+        summary,
+    ]
+    _ensure_compiled(args)
+    start = time.perf_counter()
+    rows = _loop.run(*args)
+    wall = time.perf_counter() - start
+    if not np.all(np.isfinite(x)):
+        raise FrabsError(f"simulation of '{scenario.name}' diverged (non-finite state)")
+    frame = pd.DataFrame(log[:rows], columns=list(_loop.LOG_COLUMNS))
+    found = [
+        BrakingEvent(
+            start_s=float(e[Ev.START_T]),
+            v0=float(e[Ev.V0]),
+            distance_m=float(e[Ev.END_S] - e[Ev.START_S]),
+            duration_s=float(e[Ev.END_T] - e[Ev.START_T]),
+            max_slip=float(e[Ev.MAX_SLIP]),
+            wheel_lock=bool(e[Ev.LOCKED] > 0),
+            stopped=bool(e[Ev.STOPPED] > 0),
+            start_x=float(e[Ev.START_X]),
+        )
+        for e in events[: int(summary[Sm.EVENTS])]
+    ]
+    return SimResult(
+        scenario=scenario,
+        telemetry=frame,
+        events=found,
+        max_slip=float(summary[Sm.MAX_SLIP]),
+        wheel_lock=bool(summary[Sm.LOCKED] > 0),
+        duration_s=float(summary[Sm.STEPS]) * dt,
+        wall_s=wall,
+        final_state=x,
+        seed=seed,
+    )
+
+
+def _ensure_compiled(args: list) -> None:
+    """Compile or load the loop before it is timed (a zero-step call with the same types)."""
+    if _loop.run.signatures:
+        return
+    dry = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
+    dry[17][Opt.N_STEPS] = 0
+    _loop.run(*dry)
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) the loop; returns the seconds it took."""
+    from frabs import scenarios
+
+    start = time.perf_counter()
+    simulate(scenarios.load("straight-brake", v0=5.0, hold_s=0.0), seed=0)
+    return time.perf_counter() - start
