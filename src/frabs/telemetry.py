@@ -94,6 +94,9 @@ REQUIRED_COLUMNS: tuple[str, ...] = (
 #: Columns that hold text rather than numbers.
 STRING_COLUMNS = frozenset({"selected_road"})
 
+#: Columns where NaN is a legitimate value ("not applicable").
+NULLABLE_COLUMNS = frozenset({"target_speed"})
+
 #: Columns holding flags or indices, resampled by nearest neighbour.
 DISCRETE_COLUMNS = frozenset({"ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "selected"})
 
@@ -259,6 +262,8 @@ def validate_frame(
             )
         array = values.to_numpy(dtype=float)
         finite = np.isfinite(array)
+        if name in NULLABLE_COLUMNS:
+            finite |= np.isnan(array)
         if not finite.all():
             row = int(np.flatnonzero(~finite)[0])
             what = "NaN or empty" if np.isnan(array[row]) else "infinite value"

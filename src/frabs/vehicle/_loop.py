@@ -14,7 +14,7 @@ import numba as nb
 import numpy as np
 
 from frabs.driver import MODE_SPEED, pid_pedal, program_at
-from frabs.vehicle.dynamics import N_WORK, WORK_AX, step
+from frabs.vehicle.dynamics import N_WORK, WORK_AX, WORK_COS_YAW, WORK_SIN_YAW, step
 from frabs.vehicle.hooks import N_MEAS, Meas, controller_step
 from frabs.vehicle.params import SP, VP
 from frabs.vehicle.powertrain import motor_torque_limit
@@ -201,13 +201,16 @@ def run(
     rows = 0
     theta = 0.0
     mode, value, slope_v = drv_mode[0], drv_value[0], 0.0
+    driver_due = 0  # steps until the next driver update (now)
+    log_due = log_every  # steps until the next log row
+    slot = -1  # current slot of the brake delay line
     k = 0
     while k < n_steps:
         t = k * h
-        # ---- road under each wheel and slope at the centre of mass
-        psi = x[S.YAW]
-        cp = math.cos(psi)
-        spsi = math.sin(psi)
+        # ---- road under each wheel and slope at the centre of mass (the heading's
+        # cos/sin come from the last force evaluation, one step old: < 1 mm of error)
+        cp = w[WORK_COS_YAW] if k > 0 else math.cos(x[S.YAW])
+        spsi = w[WORK_SIN_YAW] if k > 0 else math.sin(x[S.YAW])
         for i in range(4):
             xi = vp[VP.LF] if i < 2 else -vp[VP.LR]
             yi = 0.5 * (vp[VP.TRACK_FRONT] if i < 2 else vp[VP.TRACK_REAR])
@@ -218,12 +221,15 @@ def run(
             mu[i] = _interp(road_x, profile, gx, hint, i)
         theta = _interp(slope_x, slope_theta, x[S.X], hint, 4)
         # ---- driver (PID or direct pedal) at its own rate
-        if k % driver_every == 0:
+        driver_due -= 1
+        if driver_due <= 0:
+            driver_due = driver_every
             mode, value, slope_v = program_at(t, drv_t, drv_mode, drv_value, drv_hint)
             if mode == MODE_SPEED:
                 target = value
-                v_meas = x[S.VX] + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
-                pedal = pid_pedal(pid, gains, vp, value, slope_v, v_meas, driver_every * h)
+                # The driver reads the true speed: the noise seed then changes only the
+                # sensor readings, never the motion (until a controller reads the sensors).
+                pedal = pid_pedal(pid, gains, vp, value, slope_v, x[S.VX], driver_every * h)
             else:
                 target = np.nan
                 pedal = min(1.0, max(-1.0, value))
@@ -262,9 +268,11 @@ def run(
             meas[Meas.TRUE_MU] = 0.25 * (mu[0] + mu[1] + mu[2] + mu[3])
         controller_step(kind, ctrl_params, ctrl_state, meas, requested, command, flags)
         # ---- brake hydraulics: pure delay then first-order lag
+        slot += 1
+        if slot >= delay:
+            slot = 0
         for i in range(4):
             if delay > 0:
-                slot = k % delay
                 delayed = ring[slot, i]
                 ring[slot, i] = command[i]
             else:
@@ -321,7 +329,9 @@ def run(
                 if stopped and opt[Opt.STOP_ON_STANDSTILL] > 0.0 and stop_at < 0:
                     stop_at = k + int(round(opt[Opt.HOLD_TIME] / h))
         # ---- log
-        if k % log_every == 0 and rows < log.shape[0]:
+        log_due -= 1
+        if log_due <= 0 and rows < log.shape[0]:
+            log_due = log_every
             row = log[rows]
             rows += 1
             row[L.TIME] = k * h

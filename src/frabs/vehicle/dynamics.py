@@ -51,8 +51,9 @@ from frabs.vehicle.tire import mf_forces, peak_forces, slip_stiffness
 (_VXW, _VYW, _FX, _FY, _FXB, _FYB, _KXK, _KYA, _KLOW, _MRR, _FZT, _FZU, _KS, _AS) = (
     4 * k for k in range(14)
 )
-_SUM_FX, _SUM_FY, _MZ, _AX, _AY, _COS_D, _SIN_D = 56, 57, 58, 59, 60, 61, 62
-N_WORK = 63
+_SUM_FX, _SUM_FY, _MZ, _AX, _AY, _COS_D, _SIN_D, _COS_P, _SIN_P = range(56, 65)
+_STEP_H, _DECAY_Z, _DECAY_D = 65, 66, 67  # per-step constants cached by step()
+N_WORK = 68
 
 #: Rolling speed [m/s] over which the rolling-resistance moment changes sign smoothly.
 ROLL_SIGN_SPEED = 0.1
@@ -70,7 +71,7 @@ def _corner(vp, i):
     return xi, (half if left else -half)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def evaluate(x, u, vp, tp, mu, slope, w):
     """Tire forces, load targets and body accelerations at state ``x``.
 
@@ -149,14 +150,18 @@ def evaluate(x, u, vp, tp, mu, slope, w):
         sum_fy += fyb
         mz += xi * fyb - yi * fxb
     psi = x[S.YAW]
+    cp = math.cos(psi)
+    sp = math.sin(psi)
+    w[_COS_P] = cp
+    w[_SIN_P] = sp
     sin_t = math.sin(slope)
     cos_t = math.cos(slope)
     drag = vp[VP.DRAG_COEFFICIENT] * vx * abs(vx)
     w[_SUM_FX] = sum_fx
     w[_SUM_FY] = sum_fy
     w[_MZ] = mz
-    w[_AX] = (sum_fx - drag) / m - G * sin_t * math.cos(psi)
-    w[_AY] = sum_fy / m + G * sin_t * math.sin(psi)
+    w[_AX] = (sum_fx - drag) / m - G * sin_t * cp
+    w[_AY] = sum_fy / m + G * sin_t * sp
     # vertical load targets: static share plus transfer of the ground forces (h below CoG)
     weight = m * G * cos_t
     length = vp[VP.WHEELBASE]
@@ -285,12 +290,11 @@ def step(x, u, vp, tp, mu, slope, h, w):
     vx = x[S.VX]
     vy = x[S.VY]
     om = x[S.YAW_RATE]
-    psi = x[S.YAW]
-    cp = math.cos(psi)
-    sp = math.sin(psi)
+    cp = w[_COS_P]
+    sp = w[_SIN_P]
     x[S.X] += h * (vx * cp - vy * sp)
     x[S.Y] += h * (vx * sp + vy * cp)
-    x[S.YAW] = psi + h * om
+    x[S.YAW] += h * om
     # 4. slips with the new speeds, then loads and steering
     cd = w[_COS_D]
     sd = w[_SIN_D]
@@ -307,7 +311,9 @@ def step(x, u, vp, tp, mu, slope, h, w):
         s_k, s_a = _sigmas(vp, w, i)
         speed = abs(vxw)
         kappa = _relax(x[KAPPA0 + i], speed / s_k, (x[OMEGA0 + i] * r - vxw) / s_k, h)
-        alpha = _relax(x[ALPHA0 + i], speed / s_a, vyw / s_a, h)
+        alpha = x[ALPHA0 + i]
+        if alpha != 0.0 or vyw != 0.0:  # (exactly zero stays zero in straight motion)
+            alpha = _relax(alpha, speed / s_a, vyw / s_a, h)
         vlow = vp[VP.LOW_SPEED_LIMIT]
         if speed < vlow:  # deflection cap of the slip states at low speed
             blend = speed / vlow
@@ -317,12 +323,14 @@ def step(x, u, vp, tp, mu, slope, h, w):
             alpha = min(max(alpha, -cap_a), cap_a)
         x[KAPPA0 + i] = kappa
         x[ALPHA0 + i] = alpha
-    decay_z = math.exp(-h / vp[VP.LOAD_TRANSFER_TIME])
+    if w[_STEP_H] != h:
+        w[_STEP_H] = h
+        w[_DECAY_Z] = math.exp(-h / vp[VP.LOAD_TRANSFER_TIME])
+        w[_DECAY_D] = math.exp(-h / vp[VP.STEER_TIME_CONSTANT])
     for i in range(4):
         target = w[_FZT + i]
-        x[FZ0 + i] = target + (x[FZ0 + i] - target) * decay_z
-    decay_d = math.exp(-h / vp[VP.STEER_TIME_CONSTANT])
-    x[S.STEER] = u[U.STEER_D] + (x[S.STEER] - u[U.STEER_D]) * decay_d
+        x[FZ0 + i] = target + (x[FZ0 + i] - target) * w[_DECAY_Z]
+    x[S.STEER] = u[U.STEER_D] + (x[S.STEER] - u[U.STEER_D]) * w[_DECAY_D]
 
 
 def initial_state(vp_array: np.ndarray, speed: float, slope: float = 0.0) -> np.ndarray:
@@ -343,3 +351,5 @@ def initial_state(vp_array: np.ndarray, speed: float, slope: float = 0.0) -> np.
 WORK_FX = _FX
 WORK_AX = _AX
 WORK_VXW = _VXW
+WORK_COS_YAW = _COS_P
+WORK_SIN_YAW = _SIN_P

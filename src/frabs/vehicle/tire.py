@@ -102,7 +102,7 @@ def peak_forces(fz, mu, c):
     return abs(dx), abs(dy)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def mf_forces(kappa, tan_alpha, gamma, fz, mu, c, mirror):
     """Tire forces in combined slip.
 
@@ -185,13 +185,16 @@ def mf_forces(kappa, tan_alpha, gamma, fz, mu, c, mirror):
     fy0 = _mf_sin(by, cy, dy, ey, ay) + svy
 
     # ---- longitudinal, combined slip (4.E50)-(4.E57); cos(atan(x)) = 1/sqrt(1+x^2)
-    rbx2k = c[MF.RBX2] * kappa
-    bxa = (c[MF.RBX1] + c[MF.RBX3] * gs * gs) / math.sqrt(1.0 + rbx2k * rbx2k) * c[MF.LXAL]
-    cxa = c[MF.RCX1]
-    exa = min(c[MF.REX1] + c[MF.REX2] * dfz, 1.0)
-    shxa = c[MF.RHX1]
-    gxa = _mf_cos(bxa, cxa, exa, a + shxa) / _mf_cos(bxa, cxa, exa, shxa)
-    fx = gxa * fx0
+    if a == 0.0:
+        fx = fx0  # G_xa = 1 identically at zero slip angle (eq. 4.E51 over 4.E52)
+    else:
+        rbx2k = c[MF.RBX2] * kappa
+        bxa = (c[MF.RBX1] + c[MF.RBX3] * gs * gs) / math.sqrt(1.0 + rbx2k * rbx2k) * c[MF.LXAL]
+        cxa = c[MF.RCX1]
+        exa = min(c[MF.REX1] + c[MF.REX2] * dfz, 1.0)
+        shxa = c[MF.RHX1]
+        gxa = _mf_cos(bxa, cxa, exa, a + shxa) / _mf_cos(bxa, cxa, exa, shxa)
+        fx = gxa * fx0
 
     # ---- lateral, combined slip (4.E58)-(4.E67)
     rby2a = c[MF.RBY2] * (a - c[MF.RBY3])
@@ -199,7 +202,10 @@ def mf_forces(kappa, tan_alpha, gamma, fz, mu, c, mirror):
     cyk = c[MF.RCY1]
     eyk = min(c[MF.REY1] + c[MF.REY2] * dfz, 1.0)
     shyk = c[MF.RHY1] + c[MF.RHY2] * dfz
-    gyk = _mf_cos(byk, cyk, eyk, kappa + shyk) / _mf_cos(byk, cyk, eyk, shyk)
+    if kappa == 0.0:
+        gyk = 1.0  # identically at zero longitudinal slip (eq. 4.E59 over 4.E60)
+    else:
+        gyk = _mf_cos(byk, cyk, eyk, kappa + shyk) / _mf_cos(byk, cyk, eyk, shyk)
     rvy4a = c[MF.RVY4] * a
     dvyk = (
         muy

@@ -1,0 +1,5 @@
+"""``python -m frabs`` runs the command line."""
+
+from frabs.cli import main
+
+main()
