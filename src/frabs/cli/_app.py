@@ -76,12 +76,13 @@ def emit(payload: Mapping[str, Any], *, as_json: bool, summary: Callable[[], Non
         return
     from rich.console import Console
     from rich.table import Table
+    from rich.text import Text
 
     table = Table(show_header=False, box=None)
     for key, value in _plain(payload).items():
         if isinstance(value, float):
             value = f"{value:.6g}"
-        table.add_row(str(key), str(value))
+        table.add_row(Text(str(key)), Text(str(value)))  # Text: no markup in values
     Console().print(table)
 
 

@@ -105,3 +105,61 @@ def simulate(
         "out": str(out) if out is not None else None,
     }
     emit(payload, as_json=json_out)
+
+
+@app.command("brake-test")
+def brake_test(
+    v0: float = typer.Option(30.0, "--v0", help="Speed at brake onset [m/s]."),
+    pedal: float = typer.Option(1.0, "--pedal", help="Brake pedal 0..1."),
+    seed: int = typer.Option(0, "--seed", help="Sensor-noise seed."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Emergency stop (straight-brake) on the four roads, with a table of the results."""
+    from frabs import scenarios
+    from frabs.road import SURFACES
+    from frabs.vehicle.params import G
+    from frabs.vehicle.simulator import simulate as run
+
+    _check_option(math.isfinite(v0) and 1.0 <= v0 <= 70.0, f"--v0 must be in 1..70 m/s, got {v0:g}")
+    _check_option(
+        math.isfinite(pedal) and 0.05 <= pedal <= 1.0, f"--pedal must be in 0.05..1, got {pedal:g}"
+    )
+    rows = []
+    for road in SURFACES:
+        result = run(scenarios.load("straight-brake", road=road, v0=v0, pedal=pedal), seed=seed)
+        event = result.events[0]
+        rows.append(
+            {
+                "road": road,
+                "abs": "off",
+                "braking_distance_m": event.distance_m,
+                "stop_time_s": event.duration_s,
+                "mean_deceleration_g": event.v0 / event.duration_s / G,
+                "max_slip": result.max_slip,
+                "wheel_lock": result.wheel_lock,
+                "real_time_factor": result.real_time_factor,
+            }
+        )
+
+    def show() -> None:
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(title=f"Emergency stop from {v0:g} m/s, brake pedal {pedal:g}")
+        names = ("road", "ABS", "dist (m)", "time (s)", "decel (g)", "max slip", "lock", "RT x")
+        for name in names:
+            table.add_column(name, justify="right", no_wrap=True)
+        for r in rows:
+            table.add_row(
+                r["road"],
+                r["abs"],
+                f"{r['braking_distance_m']:.1f}",
+                f"{r['stop_time_s']:.2f}",
+                f"{r['mean_deceleration_g']:.2f}",
+                f"{r['max_slip']:.2f}",
+                "yes" if r["wheel_lock"] else "no",
+                f"{r['real_time_factor']:.0f}",
+            )
+        Console().print(table)
+
+    emit({"v0": v0, "pedal": pedal, "stops": rows}, as_json=json_out, summary=show)
