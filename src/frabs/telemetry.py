@@ -277,7 +277,10 @@ def validate_frame(
                     f"{source}: column '{name}' row {row + 1}: value {array[row]:g} outside "
                     f"[{low:g}, {high:g}], {hint}"
                 )
-        frame[name] = array
+        if name in DISCRETE_COLUMNS and np.all(array == np.round(array)):
+            frame[name] = array.astype(np.int64)  # flags and indices stay integers
+        else:
+            frame[name] = array
     if "time" in frame.columns and len(frame) > 1:
         dt = np.diff(frame["time"].to_numpy())
         if (dt <= 0).any():
@@ -303,11 +306,11 @@ def _check_rate(tel: Telemetry, expected_hz: float, resample: bool) -> Telemetry
     if not uniform:
         raise FrabsError(
             f"{tel.source}: non-uniform sampling (time steps from {dt.min():g} to {dt.max():g} s); "
-            f"resample to {expected_hz:g} Hz with the resample option"
+            f"resample to {expected_hz:g} Hz with --resample (resample=True)"
         )
     raise FrabsError(
         f"{tel.source}: sample rate {rate:g} Hz, expected {expected_hz:g} Hz; "
-        f"resample with the resample option"
+        f"resample with --resample (resample=True)"
     )
 
 

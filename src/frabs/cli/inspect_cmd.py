@@ -12,12 +12,25 @@ from frabs.cli._app import JSON_OPTION, app, emit
 @app.command()
 def inspect(
     file: Path = typer.Argument(..., help="Telemetry file (.csv or .parquet)."),
+    rate: float = typer.Option(
+        None, "--rate", help="Expected sample rate [Hz]: a different or uneven rate is an error."
+    ),
+    resample: bool = typer.Option(
+        False, "--resample", help="With --rate: resample to it instead of failing."
+    ),
     json_out: bool = JSON_OPTION,
 ) -> None:
     """Validate a telemetry file and print its samples, duration, rate and column ranges."""
     from frabs import telemetry
+    from frabs.errors import FrabsError
 
-    tel = telemetry.read_telemetry(file, required=("time",))
+    if rate is not None and not (rate > 0 and rate < 1e6):
+        raise FrabsError(f"--rate must be a positive rate in Hz, got {rate:g}")
+    if resample and rate is None:
+        raise FrabsError("--resample needs --rate")
+    tel = telemetry.read_telemetry(
+        file, required=("time",), expected_rate_hz=rate, resample=resample
+    )
     info = telemetry.summary(tel)
 
     def show() -> None:

@@ -31,6 +31,18 @@ def tire(
     emit(result, as_json=json_out)
 
 
+def _run_with_progress(run, scenario, **kwargs):
+    """Run a simulation with a compile spinner and a progress bar on stderr."""
+    from frabs.progress import progress_bar, status
+    from frabs.vehicle.simulator import is_compiled, warm_up
+
+    if not is_compiled():
+        with status("compiling the simulation loop (first run only)"):
+            warm_up()
+    with progress_bar(f"simulating {scenario.name}", scenario.duration_s) as update:
+        return run(scenario, progress=lambda done, total: update(done), **kwargs)
+
+
 def _check_option(ok: bool, message: str) -> None:
     if not ok:
         raise FrabsError(message)
@@ -85,7 +97,7 @@ def simulate(
     scen = scenarios.resolve(raw, source, **overrides)
     if scen.abs != "off":
         raise FrabsError(f"--abs {scen.abs}: ABS modes other than 'off' are not available yet")
-    result = run(scen, seed=seed)
+    result = _run_with_progress(run, scen, seed=seed)
     if out is not None:
         write_telemetry(result.telemetry, out)
     payload = {
@@ -102,6 +114,7 @@ def simulate(
         "real_time_factor": result.real_time_factor,
         "max_slip": result.max_slip,
         "wheel_lock": result.wheel_lock,
+        "speed_tracking_rmse": result.speed_tracking_rmse,
         "out": str(out) if out is not None else None,
     }
     emit(payload, as_json=json_out)
@@ -126,7 +139,8 @@ def brake_test(
     )
     rows = []
     for road in SURFACES:
-        result = run(scenarios.load("straight-brake", road=road, v0=v0, pedal=pedal), seed=seed)
+        scen = scenarios.load("straight-brake", road=road, v0=v0, pedal=pedal)
+        result = _run_with_progress(run, scen, seed=seed)
         event = result.events[0]
         rows.append(
             {

@@ -184,6 +184,8 @@ def run(
     motor = 0.0
     decay_b = math.exp(-h / vp[VP.BRAKE_TIME_CONSTANT])
     decay_m = math.exp(-h / vp[VP.MOTOR_TIME_CONSTANT])
+    decay_a = math.exp(-h / sp[SP.ACC_FILTER_TIME]) if sp[SP.ACC_FILTER_TIME] > 0.0 else 0.0
+    acc_filtered = 0.0  # the accelerometer's low-passed reading (before noise)
     g_ratio = vp[VP.GEAR_RATIO]
     # per-run sensor offsets
     bias_v = normal(rng) * sp[SP.SPEED_BIAS] if noisy else 0.0
@@ -256,7 +258,7 @@ def run(
                 x[S.VX] + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
             )
             meas[Meas.ACC] = (
-                w[WORK_AX] + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
+                acc_filtered + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
             )
             for i in range(4):
                 meas[Meas.OMEGA_FL + i] = x[OMEGA0 + i] + (
@@ -287,6 +289,9 @@ def run(
         speed_before = math.sqrt(x[S.VX] * x[S.VX] + x[S.VY] * x[S.VY])
         step(x, u, vp, tp, mu, theta, h, w)
         odometer += h * speed_before
+        if k == 1:
+            acc_filtered = w[WORK_AX]
+        acc_filtered = w[WORK_AX] + (acc_filtered - w[WORK_AX]) * decay_a
         k += 1
         # ---- slip statistics and braking events
         vx = x[S.VX]
@@ -340,7 +345,7 @@ def run(
             row[L.BRAKE_PEDAL] = min(1.0, max(0.0, bp)) if brake_pedal > 0.0 else 0.0
             row[L.GAS_PEDAL] = min(1.0, max(0.0, gp)) if throttle > 0.0 else 0.0
             row[L.SPEED] = vx + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
-            row[L.ACC] = w[WORK_AX] + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
+            row[L.ACC] = acc_filtered + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
             row[L.FINAL_BRAKE_TW_RR] = -brake[3]
             row[L.FINAL_BRAKE_TW_RL] = -brake[2]
             row[L.FINAL_BRAKE_TW_FR] = -brake[1]
@@ -369,6 +374,8 @@ def run(
             row[L.TARGET_SPEED] = target
         if stop_at >= 0 and k >= stop_at:
             break
+        if k % 1024 == 0:
+            summary[Sm.STEPS] = k
     summary[Sm.STEPS] = k
     summary[Sm.MAX_SLIP] = max_slip
     summary[Sm.LOCKED] = locked

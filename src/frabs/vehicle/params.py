@@ -271,6 +271,13 @@ class SensorParams:
     enabled: float = _p(1.0, "-", "", "1 = noisy sensors, 0 = ideal sensors")
     speed_noise: float = _p(0.13, "m/s", "sigma_v", "authors' logs, see class docstring")
     acc_noise: float = _p(0.30, "m/s^2", "sigma_a", "authors' logs, see class docstring")
+    acc_filter_time: float = _p(
+        0.02,
+        "s",
+        "tau_a",
+        "assumption: first-order anti-aliasing low-pass of the accelerometer (8 Hz), as IMUs "
+        "filter before their output rate; keeps the 30 Hz wheel-tire mode out of 20 Hz logs",
+    )
     pedal_noise: float = _p(0.006, "-", "sigma_p", "authors' logs, see class docstring")
     torque_noise: float = _p(0.5, "N m", "sigma_T", "assumption: motor and brake torque estimates")
     wheel_speed_noise: float = _p(

@@ -8,7 +8,9 @@ vehicle step, braking events and the telemetry log at the scenario's rate.
 from __future__ import annotations
 
 import math
+import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,6 +88,17 @@ class SimResult:
         return float(sum(e.distance_m for e in self.events))
 
     @property
+    def speed_tracking_rmse(self) -> float | None:
+        """RMS error [m/s] of the true speed against the driver's target where the PID
+        tracks it; ``None`` if the scenario never tracks a speed."""
+        tel = self.telemetry
+        tracked = tel["target_speed"].notna()
+        if not tracked.any():
+            return None
+        error = tel.loc[tracked, "target_speed"] - tel.loc[tracked, "vx"]
+        return float(np.sqrt(np.mean(error.to_numpy() ** 2)))
+
+    @property
     def real_time_factor(self) -> float:
         """Simulated time over wall time of the loop."""
         return self.duration_s / self.wall_s if self.wall_s > 0 else math.inf
@@ -110,6 +123,7 @@ def simulate(
     gains: PidGains | None = None,
     seed: int = 0,
     dt: float = DEFAULT_DT,
+    progress: Callable[[float, float], None] | None = None,
 ) -> SimResult:
     """Simulate ``scenario`` on the car ``vehicle`` and return telemetry and events.
 
@@ -128,6 +142,9 @@ def simulate(
         Seed of the sensor noise; the physics does not depend on it.
     dt
         Integration step [s]; the log rate must divide 1/dt.
+    progress
+        Called as ``progress(simulated_s, total_s)`` about ten times a second
+        while the loop runs (in a thread: the compiled loop releases the GIL).
     """
     vehicle = vehicle or VehicleParams()
     sensors = sensors or SensorParams()
@@ -196,11 +213,16 @@ def simulate(
     ]
     _ensure_compiled(args)
     start = time.perf_counter()
-    rows = _loop.run(*args)
+    if progress is None:
+        rows = _loop.run(*args)
+    else:
+        rows = _run_watched(args, summary, n_steps * dt, dt, progress)
     wall = time.perf_counter() - start
     if not np.all(np.isfinite(x)):
         raise FrabsError(f"simulation of '{scenario.name}' diverged (non-finite state)")
     frame = pd.DataFrame(log[:rows], columns=list(_loop.LOG_COLUMNS))
+    for flag in ("ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF"):
+        frame[flag] = frame[flag].astype(np.int64)
     found = [
         BrakingEvent(
             start_s=float(e[Ev.START_T]),
@@ -227,6 +249,26 @@ def simulate(
     )
 
 
+def _run_watched(args, summary, total_s, dt, progress) -> int:
+    """Run the loop in a thread and report its progress from this one."""
+    box: dict = {}
+
+    def target() -> None:
+        try:
+            box["rows"] = _loop.run(*args)
+        except BaseException as exc:  # re-raised in the caller's thread
+            box["error"] = exc
+
+    worker = threading.Thread(target=target, daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.1)
+        progress(float(summary[Sm.STEPS]) * dt, total_s)
+    if "error" in box:
+        raise box["error"]
+    return box["rows"]
+
+
 def _ensure_compiled(args: list) -> None:
     """Compile or load the loop before it is timed (a zero-step call with the same types)."""
     if _loop.run.signatures:
@@ -234,6 +276,11 @@ def _ensure_compiled(args: list) -> None:
     dry = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
     dry[17][Opt.N_STEPS] = 0
     _loop.run(*dry)
+
+
+def is_compiled() -> bool:
+    """Whether the loop is compiled (or loaded from the cache) in this process."""
+    return bool(_loop.run.signatures)
 
 
 def warm_up() -> float:
