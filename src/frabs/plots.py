@@ -51,3 +51,25 @@ def training_drives(logs: Mapping[str, pd.DataFrame], split_s: float = 300.0):
     ax_v.set_title("Training drives: PID speed tracking, then direct pedal (after the dashed line)")
     fig.tight_layout()
     return fig
+
+
+def manifolds(vehicle=None):
+    """Fig. 6b: the equilibrium manifold Psi(lambda) of the front corner on the four roads."""
+    from frabs.abs.manifold import axle_manifolds
+    from frabs.road import SURFACES
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for road, mu in SURFACES.items():
+        for ax, m in zip(axes, axle_manifolds(mu, vehicle), strict=True):
+            ax.plot(m.slip, m.torque, color=ROAD_COLOURS[road], label=f"{road} (mu {mu:g})")
+            ax.plot(m.slip_at_peak, m.peak_torque, "o", color=ROAD_COLOURS[road], ms=4)
+    for ax, axle in zip(axes, ("front", "rear"), strict=True):
+        ax.set_xlabel("braking slip lambda [-]")
+        ax.set_title(f"{axle} corner, load of a full stop")
+        ax.grid(alpha=0.3)
+        ax.set_xlim(0, 1)
+    axes[0].set_ylabel("equilibrium brake torque Psi [N m]")
+    axes[0].legend()
+    fig.tight_layout()
+    return fig

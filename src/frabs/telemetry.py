@@ -75,6 +75,7 @@ EXTRA_COLUMNS: dict[str, tuple[str, str]] = {
     "omega_rl": ("rad/s", "true wheel speed, rear-left"),
     "omega_rr": ("rad/s", "true wheel speed, rear-right"),
     "target_speed": ("m/s", "driver's target speed (NaN where the pedal is set directly)"),
+    "abs_beta": ("-", "index of the ABS parameter set in use, driest road first (-1: no ABS)"),
     "selected": ("-", "index of the road model selected by the estimator"),
     "selected_road": ("name", "name of the road model selected by the estimator"),
     "mu_hat": ("-", "estimated friction, sum of likelihood times road friction"),
@@ -98,7 +99,7 @@ STRING_COLUMNS = frozenset({"selected_road"})
 NULLABLE_COLUMNS = frozenset({"target_speed"})
 
 #: Columns holding flags or indices, resampled by nearest neighbour.
-DISCRETE_COLUMNS = frozenset({"ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "selected"})
+DISCRETE_COLUMNS = frozenset({"ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "selected", "abs_beta"})
 
 #: Plausible ranges that catch a wrong unit (km/h for m/s, percent for 0..1).
 PLAUSIBLE_RANGE: dict[str, tuple[float, float, str]] = {

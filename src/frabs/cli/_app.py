@@ -93,8 +93,37 @@ def fail(message: str, code: int = 2) -> None:
     raise SystemExit(code)
 
 
+#: Options that take several values after one flag (``--models A B C D``).
+VARIADIC_OPTIONS = frozenset({"--models", "--data", "--val-data"})
+
+
+def expand_variadic(argv: list[str]) -> list[str]:
+    """``--models A B C`` -> ``--models A --models B --models C`` (click takes the latter).
+
+    Values run until the next token that starts with ``--``.
+    """
+    out: list[str] = []
+    current = None
+    for token in argv:
+        if token.startswith("--"):
+            current = token if token in VARIADIC_OPTIONS else None
+            out.append(token)
+            if current is not None:
+                out.append("\0")  # placeholder: the first value goes right after the flag
+            continue
+        if current is not None:
+            if out[-1] == "\0":
+                out[-1] = token
+            else:
+                out.extend([current, token])
+            continue
+        out.append(token)
+    return [t for t in out if t != "\0"]
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``frabs`` console command."""
+    argv = expand_variadic(list(sys.argv[1:] if argv is None else argv))
     try:
         code = app(args=argv, prog_name="frabs", standalone_mode=False)
     except FrabsError as exc:

@@ -43,6 +43,32 @@ def _run_with_progress(run, scenario, **kwargs):
         return run(scenario, progress=lambda done, total: update(done), **kwargs)
 
 
+def abs_mode_of(scenario) -> str:
+    """The ABS mode a scenario asks for; ``road`` is the standard ABS of its road
+    (the nearest named surface when the road is a friction value)."""
+    from frabs.road import nearest_surface, parse_surface
+
+    if scenario.abs != "road":
+        return scenario.abs
+    return nearest_surface(parse_surface(scenario.road_label).mu)
+
+
+def _abs_controller(scenario, params_file, models):
+    from frabs.abs import params as abs_params
+    from frabs.abs.controller import make_controller
+    from frabs.vehicle.params import VehicleParams
+
+    mode = abs_mode_of(scenario)
+    if models and mode != "adaptive":
+        raise FrabsError("--models is for --abs adaptive")
+    params = abs_params.load(params_file) if params_file is not None else None
+    if mode == "adaptive":
+        from frabs.abs.adaptive import adaptive_controller
+
+        return adaptive_controller(VehicleParams(), models or [], params)
+    return make_controller(mode, VehicleParams(), params)
+
+
 def _check_option(ok: bool, message: str) -> None:
     if not ok:
         raise FrabsError(message)
@@ -56,7 +82,15 @@ def simulate(
     road: str = typer.Option(None, "--road", help="Road: dry, wet, snow, ice or a friction value."),
     v0: float = typer.Option(None, "--v0", help="Initial speed [m/s] (straight-brake)."),
     pedal: float = typer.Option(None, "--pedal", help="Brake pedal 0..1 (straight-brake)."),
-    abs_mode: str = typer.Option(None, "--abs", help="ABS: off."),
+    abs_mode: str = typer.Option(
+        None, "--abs", help="ABS: off, dry, wet, snow, ice (standard ABS), oracle, adaptive."
+    ),
+    abs_params: Path = typer.Option(
+        None, "--abs-params", help="ABS parameter file (default: the tuned table)."
+    ),
+    models: list[Path] = typer.Option(
+        None, "--models", help="Road models for --abs adaptive: --models DRY WET SNOW ICE."
+    ),
     friction: str = typer.Option(
         None, "--friction", help='Friction along the road, "x0:mu0,x1:mu1,..." [m:-].'
     ),
@@ -95,15 +129,14 @@ def simulate(
         raw = dict(raw, abs=abs_mode)
         overrides.pop("abs")
     scen = scenarios.resolve(raw, source, **overrides)
-    if scen.abs != "off":
-        raise FrabsError(f"--abs {scen.abs}: ABS modes other than 'off' are not available yet")
-    result = _run_with_progress(run, scen, seed=seed)
+    controller = _abs_controller(scen, abs_params, models)
+    result = _run_with_progress(run, scen, seed=seed, controller=controller)
     if out is not None:
         write_telemetry(result.telemetry, out)
     payload = {
         "scenario": scen.name,
         "road": "profile" if friction is not None else scen.road_label,
-        "abs": scen.abs,
+        "abs": abs_mode_of(scen),
         "seed": seed,
         "braking_distance_m": result.braking_distance_m,
         "brake_start_x_m": result.events[0].start_x if result.events else None,

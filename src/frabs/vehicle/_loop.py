@@ -15,7 +15,8 @@ import numpy as np
 
 from frabs.driver import MODE_SPEED, pid_pedal, program_at
 from frabs.vehicle.dynamics import N_WORK, WORK_AX, WORK_COS_YAW, WORK_SIN_YAW, step
-from frabs.vehicle.hooks import N_MEAS, Meas, controller_step
+from frabs.vehicle.hooks import controller_step
+from frabs.vehicle.measurements import N_MEAS, Meas
 from frabs.vehicle.params import SP, VP
 from frabs.vehicle.powertrain import motor_torque_limit
 from frabs.vehicle.sensors import normal
@@ -53,6 +54,7 @@ LOG_COLUMNS = (
     "omega_rl",
     "omega_rr",
     "target_speed",
+    "abs_beta",
 )
 L = IntEnum("L", [(name.upper(), i) for i, name in enumerate(LOG_COLUMNS)])
 
@@ -84,8 +86,8 @@ class Ev(IntEnum):
     V0 = 2  # [m/s] true speed at the start
     END_T = 3  # [s]
     END_S = 4  # [m] odometer at the end
-    MAX_SLIP = 5  # [-] largest wheel-slip magnitude above the lock speed
-    LOCKED = 6  # 1 if any slip magnitude passed 0.95 above the lock speed
+    MAX_SLIP = 5  # [-] largest braking slip above the lock speed
+    LOCKED = 6  # 1 if any braking slip passed 0.95 above the lock speed
     STOPPED = 7  # 1 if the event ended at standstill (else by pedal release)
     START_X = 8  # [m] road position at the start
 
@@ -102,8 +104,8 @@ class Sm(IntEnum):
     """Fields of the run summary."""
 
     STEPS = 0
-    MAX_SLIP = 1
-    LOCKED = 2
+    MAX_SLIP = 1  # largest braking slip (-kappa) above the lock speed
+    LOCKED = 2  # a braking slip passed 0.95 above the lock speed
     EVENTS = 3
     ODOMETER = 4
 
@@ -178,7 +180,8 @@ def run(
     meas = np.zeros(N_MEAS)
     requested = np.zeros(4)
     command = np.zeros(4)
-    flags = np.zeros(2)
+    flags = np.zeros(3)  # ABS active front, rear; ABS parameter set in use (-1: none)
+    flags[2] = -1.0
     ring = np.zeros((max(delay, 1), 4))
     brake = np.zeros(4)
     motor = 0.0
@@ -297,7 +300,7 @@ def run(
         vx = x[S.VX]
         if vx > lock_speed:
             for i in range(4):
-                slip = abs(x[KAPPA0 + i])
+                slip = -x[KAPPA0 + i]  # braking slip (traction spin is not the ABS's)
                 if slip > max_slip:
                     max_slip = slip
                 if slip > LOCK_SLIP:
@@ -372,6 +375,7 @@ def run(
                 row[L.SLIP_FL + i] = x[KAPPA0 + i]
                 row[L.OMEGA_FL + i] = x[OMEGA0 + i]
             row[L.TARGET_SPEED] = target
+            row[L.ABS_BETA] = flags[2]
         if stop_at >= 0 and k >= stop_at:
             break
         if k % 1024 == 0:

@@ -44,8 +44,8 @@ class BrakingEvent:
     v0: float  # [m/s] true speed at onset
     distance_m: float  # [m] path length from onset to the end
     duration_s: float  # [s]
-    max_slip: float  # [-] largest wheel-slip magnitude above 15 km/h
-    wheel_lock: bool  # a slip magnitude passed 0.95 above 15 km/h
+    max_slip: float  # [-] largest braking slip (-kappa) above 15 km/h
+    wheel_lock: bool  # a braking slip passed 0.95 above 15 km/h
     stopped: bool  # ended at standstill (else by pedal release)
     start_x: float  # [m] road position at onset
 
@@ -68,8 +68,8 @@ class SimResult:
     scenario: Scenario
     telemetry: pd.DataFrame
     events: list[BrakingEvent]
-    max_slip: float  # [-] largest wheel-slip magnitude above 15 km/h
-    wheel_lock: bool  # any slip magnitude passed 0.95 above 15 km/h
+    max_slip: float  # [-] largest braking slip (-kappa, any wheel) above 15 km/h
+    wheel_lock: bool  # any braking slip passed 0.95 above 15 km/h
     duration_s: float  # [s] simulated time
     wall_s: float  # [s] wall time of the compiled loop alone
     final_state: np.ndarray = field(repr=False)
@@ -221,7 +221,7 @@ def simulate(
     if not np.all(np.isfinite(x)):
         raise FrabsError(f"simulation of '{scenario.name}' diverged (non-finite state)")
     frame = pd.DataFrame(log[:rows], columns=list(_loop.LOG_COLUMNS))
-    for flag in ("ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF"):
+    for flag in ("ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "abs_beta"):
         frame[flag] = frame[flag].astype(np.int64)
     found = [
         BrakingEvent(

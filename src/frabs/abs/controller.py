@@ -1,0 +1,204 @@
+"""The ABS as the simulation loop's controller: engagement, slip, beta selection, the FSM.
+
+Per wheel, the ABS is dormant until, under braking, the wheel's slip passes
+lambda_max of the beta in use; it then dumps the torque to the cycle's bottom
+line (T_bmin) and runs the four-state logic (:mod:`frabs.abs.fsm`) from the
+low hold, so the first cycle does not wait for the torque to ramp down
+through the hydraulics' lag. It lets go when the driver releases the brake or the car
+is slower than ``release_speed`` (a few km/h, as production systems do; the
+brake regulations tolerate lock below 15 km/h).
+
+Which beta: ``fixed`` (a standard ABS tuned for one road), ``oracle`` (the road
+class nearest the true friction under the car, no estimation), or
+``adaptive`` (the index chosen online by the friction estimator, which runs
+every Ts inside the same loop).
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numba as nb
+import numpy as np
+
+from frabs.abs.fsm import HOLD_LOW, fsm_step
+from frabs.abs.params import AbsParams
+from frabs.abs.slip import SOURCE_ESTIMATED, SOURCES, braking_slip, reference_step
+from frabs.errors import FrabsError
+from frabs.vehicle.measurements import Meas
+
+SELECT_FIXED, SELECT_ORACLE, SELECT_ADAPTIVE = 0, 1, 2
+#: Low-pass of the measured speed before it enters the slip [s]: takes the sensor's
+#: white noise down by ~4x at 1 kHz for 10 ms of lag (0.1 m/s at 1 g).
+SPEED_FILTER_TIME = 0.01
+#: A requested torque below this [N m] counts as "brake released".
+REQUEST_MIN = 1.0
+
+
+class AP(IntEnum):
+    """Layout of the ABS parameter array (then ROAD_FIELDS values per road)."""
+
+    SELECT = 0
+    FIXED = 1
+    SOURCE = 2
+    RATE_FRONT = 3
+    RATE_REAR = 4
+    RELEASE_SPEED = 5
+    RADIUS = 6
+    DT = 7
+    N_ROADS = 8
+    ROADS = 9
+
+
+class RF(IntEnum):
+    """Per-road fields."""
+
+    MU = 0
+    TMAX_F = 1
+    TMAX_R = 2
+    TMIN_F = 3
+    TMIN_R = 4
+    SMIN_F = 5
+    SMIN_R = 6
+    SMAX_F = 7
+    SMAX_R = 8
+
+
+ROAD_FIELDS = len(RF)
+
+
+class AS(IntEnum):
+    """Layout of the ABS state array: 3 values per wheel (q, torque, engaged), then these."""
+
+    V_REF = 12  # [m/s] estimated vehicle speed
+    SELECTED = 13  # index of the beta in use
+    V_MEAS = 14  # [m/s] measured speed, low-passed over SPEED_FILTER_TIME
+    N = 15
+
+
+@nb.njit(cache=True)
+def abs_step(p, s, meas, requested, command, flags):
+    """One 1 ms step of the four-wheel ABS; fills ``command`` and ``flags`` (front, rear, beta)."""
+    h = p[AP.DT]
+    radius = p[AP.RADIUS]
+    n_roads = int(p[AP.N_ROADS])
+    select = int(p[AP.SELECT])
+    if select == SELECT_FIXED:
+        sel = int(p[AP.FIXED])
+    elif select == SELECT_ORACLE:
+        sel = 0
+        best = 1e9
+        for j in range(n_roads):
+            gap = abs(p[AP.ROADS + j * ROAD_FIELDS + RF.MU] - meas[Meas.TRUE_MU])
+            if gap < best:
+                best = gap
+                sel = j
+    else:
+        sel = int(s[AS.SELECTED])
+    s[AS.SELECTED] = sel
+    base = AP.ROADS + sel * ROAD_FIELDS
+    braking = requested[0] > REQUEST_MIN or requested[2] > REQUEST_MIN
+    omegas = meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1]
+    s[AS.V_REF] = reference_step(s[AS.V_REF], omegas, radius, meas[Meas.ACC], braking, h)
+    if s[AS.V_MEAS] == 0.0:
+        s[AS.V_MEAS] = meas[Meas.SPEED]
+    s[AS.V_MEAS] += (meas[Meas.SPEED] - s[AS.V_MEAS]) * min(1.0, h / SPEED_FILTER_TIME)
+    speed = s[AS.V_REF] if int(p[AP.SOURCE]) == SOURCE_ESTIMATED else s[AS.V_MEAS]
+    front_on = 0.0
+    rear_on = 0.0
+    for i in range(4):
+        front = i < 2
+        t_max = p[base + (RF.TMAX_F if front else RF.TMAX_R)]
+        t_min = p[base + (RF.TMIN_F if front else RF.TMIN_R)]
+        s_min = p[base + (RF.SMIN_F if front else RF.SMIN_R)]
+        s_max = p[base + (RF.SMAX_F if front else RF.SMAX_R)]
+        rate = p[AP.RATE_FRONT] if front else p[AP.RATE_REAR]
+        req = requested[i]
+        slip = braking_slip(omegas[i], radius, speed)
+        q = int(s[3 * i])
+        torque = s[3 * i + 1]
+        engaged = s[3 * i + 2] > 0.0
+        if req < REQUEST_MIN or speed < p[AP.RELEASE_SPEED]:
+            engaged = False
+        elif not engaged and slip >= s_max:
+            engaged = True  # dump to the cycle's bottom line and wait for the slip to recover
+            q = HOLD_LOW
+            torque = min(req, t_min)
+        if engaged:
+            q, torque = fsm_step(q, torque, slip, req, t_max, t_min, s_min, s_max, rate, h)
+            command[i] = torque
+            if front:
+                front_on = 1.0
+            else:
+                rear_on = 1.0
+        else:
+            command[i] = req
+            torque = req
+        s[3 * i] = q
+        s[3 * i + 1] = torque
+        s[3 * i + 2] = 1.0 if engaged else 0.0
+    flags[0] = front_on
+    flags[1] = rear_on
+    flags[2] = sel
+
+
+def pack(
+    params: AbsParams, *, select: str, fixed_road: str | None, radius: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter and state arrays of the loop's ABS controller."""
+    choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
+    if select not in choices:
+        raise FrabsError(f"unknown beta selection '{select}'")
+    p = np.zeros(AP.ROADS + ROAD_FIELDS * len(params.roads))
+    p[AP.SELECT] = choices[select]
+    p[AP.FIXED] = params.index(fixed_road) if select == "fixed" else 0
+    p[AP.SOURCE] = SOURCES[params.slip_source]
+    p[AP.RATE_FRONT] = params.rate_front
+    p[AP.RATE_REAR] = params.rate_rear
+    p[AP.RELEASE_SPEED] = params.release_speed
+    p[AP.RADIUS] = radius
+    p[AP.DT] = dt
+    p[AP.N_ROADS] = len(params.roads)
+    for j, road in enumerate(params.roads):
+        b = AP.ROADS + j * ROAD_FIELDS
+        p[b + RF.MU] = road.mu
+        p[b + RF.TMAX_F], p[b + RF.TMAX_R] = road.front.t_max, road.rear.t_max
+        p[b + RF.TMIN_F], p[b + RF.TMIN_R] = road.front.t_min, road.rear.t_min
+        p[b + RF.SMIN_F], p[b + RF.SMIN_R] = road.front.slip_min, road.rear.slip_min
+        p[b + RF.SMAX_F], p[b + RF.SMAX_R] = road.front.slip_max, road.rear.slip_max
+    s = np.zeros(AS.N)
+    return p, s
+
+
+#: ABS modes of ``frabs simulate --abs``.
+MODES = ("off", "dry", "wet", "snow", "ice", "oracle", "adaptive")
+
+
+def make_controller(
+    mode: str, vehicle, params: AbsParams | None = None, *, dt: float = 1e-3, estimator=None
+):
+    """The loop controller for an ABS mode (``None`` for ``off``).
+
+    ``mode`` is ``off``, a road name of ``params`` (a standard ABS with that
+    road's fixed beta), ``oracle`` or ``adaptive`` (which needs ``estimator``,
+    see :mod:`frabs.abs.adaptive`).
+    """
+    from frabs.abs.params import load
+    from frabs.vehicle.hooks import CTRL_ABS
+    from frabs.vehicle.simulator import Controller
+
+    if mode == "off":
+        return None
+    params = params or load()
+    if mode in ("oracle", "adaptive"):
+        select, fixed = mode, None
+    elif mode in params.names():
+        select, fixed = "fixed", mode
+    else:
+        raise FrabsError(
+            f"unknown ABS mode '{mode}' (use off, {', '.join(params.names())}, oracle or adaptive)"
+        )
+    p, s = pack(params, select=select, fixed_road=fixed, radius=vehicle.wheel_radius, dt=dt)
+    if mode == "adaptive":
+        raise FrabsError("the adaptive ABS needs trained road models (--models)")
+    return Controller(kind=CTRL_ABS, params=p, state=s)

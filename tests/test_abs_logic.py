@@ -1,0 +1,198 @@
+"""The four-state ABS logic, the slip reference and the manifold (issue #6, must-show 5)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from frabs.abs import params as abs_params
+from frabs.abs.controller import AS, abs_step, pack
+from frabs.abs.fsm import HOLD_HIGH, HOLD_LOW, LOWER, RAISE, fsm_step
+from frabs.abs.manifold import axle_manifolds, manifold
+from frabs.abs.slip import braking_slip, reference_step
+from frabs.errors import FrabsError
+from frabs.vehicle.measurements import N_MEAS, Meas
+from frabs.vehicle.params import G, VehicleParams
+
+BETA = dict(t_max=2000.0, t_min=1000.0, slip_min=0.08, slip_max=0.15)
+RATE, H = 20000.0, 1e-3
+
+
+def run_fsm(slips, request=2600.0, q=RAISE, torque=0.0, beta=BETA):
+    states, torques = [], []
+    for slip in slips:
+        q, torque = fsm_step(
+            q,
+            torque,
+            slip,
+            request,
+            beta["t_max"],
+            beta["t_min"],
+            beta["slip_min"],
+            beta["slip_max"],
+            RATE,
+            H,
+        )
+        states.append(q)
+        torques.append(torque)
+    return np.array(states), np.array(torques)
+
+
+def test_fsm_cycles_through_the_four_states_in_order():
+    # slip low while raising and holding high, beyond lambda_max for 30 steps, between the
+    # thresholds for 60, then below lambda_min
+    slips = [0.05] * 150 + [0.2] * 30 + [0.1] * 60 + [0.05] * 10
+    states, torques = run_fsm(slips)
+    assert states[0] == RAISE
+    assert torques[99] == pytest.approx(2000.0)  # 2000 N m at 20000 N m/s: 100 steps
+    assert states[120] == HOLD_HIGH and torques[120] == 2000.0
+    assert states[150] == LOWER and torques[150] == 2000.0  # lambda_max crossed
+    assert torques[151] == pytest.approx(2000.0 - RATE * H)  # lowering at -k
+    assert torques[179] == pytest.approx(2000.0 - 29 * RATE * H)
+    assert states[200] == HOLD_LOW and torques[200] == 1000.0  # stopped at T_bmin
+    assert states[239] == HOLD_LOW and torques[239] == 1000.0  # 0.1 > lambda_min: hold
+    assert states[240] == RAISE and torques[-1] > 1000.0  # dropped to lambda_min: raise
+
+
+def test_slip_beyond_lambda_max_while_raising_lowers_at_once():
+    states, _ = run_fsm([0.05] * 20 + [0.2])
+    assert states[-1] == LOWER
+
+
+def test_lowering_continues_below_t_min_while_the_slip_stays_high():
+    states, torques = run_fsm([0.3] * 300, q=LOWER, torque=1500.0)
+    assert torques[-1] == 0.0 or torques[-1] < 1000.0 - 100 * RATE * H
+    assert (states == LOWER).all()
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.lists(st.floats(0.0, 1.0), min_size=1, max_size=200),
+    st.floats(0.0, 3000.0),
+    st.integers(0, 3),
+    st.floats(0.0, 3000.0),
+)
+def test_torque_never_exceeds_the_request_and_never_jumps(slips, request, q0, torque0):
+    q, torque = q0, min(torque0, request)
+    for slip in slips:
+        q_new, t_new = fsm_step(q, torque, slip, request, 2000.0, 1000.0, 0.08, 0.15, RATE, H)
+        assert 0 <= q_new <= 3
+        assert t_new <= request + 1e-9
+        assert abs(t_new - torque) <= RATE * H + 1e-9
+        q, torque = q_new, t_new
+
+
+def test_changing_beta_mid_cycle_has_no_jump_and_no_stuck_state():
+    # in the high hold at 2000 N m, switch to an icy beta with T_bmax = 500: no jump down
+    states, torques = run_fsm([0.05] * 120)
+    icy = dict(t_max=500.0, t_min=250.0, slip_min=0.02, slip_max=0.05)
+    s2, t2 = run_fsm([0.05] * 5, q=int(states[-1]), torque=float(torques[-1]), beta=icy)
+    assert abs(t2[0] - torques[-1]) <= RATE * H
+    assert s2[0] == LOWER  # slip 0.05 is at the new lambda_max: lower, smoothly
+    # a slip that stays high under the new beta keeps lowering: no lock-in at T_bmin
+    s3, t3 = run_fsm([0.3] * 200, q=int(s2[-1]), torque=float(t2[-1]), beta=icy)
+    assert t3[-1] < 250.0
+    # and once the slip recovers the cycle resumes
+    s4, _ = run_fsm([0.01] * 5, q=int(s3[-1]), torque=float(t3[-1]), beta=icy)
+    assert RAISE in s4
+
+
+def measurement(speed, omegas, pedal=1.0, acc=-8.0, mu=1.0):
+    meas = np.zeros(N_MEAS)
+    meas[Meas.SPEED] = speed
+    meas[Meas.ACC] = acc
+    meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1] = omegas
+    meas[Meas.BRAKE_PEDAL] = pedal
+    meas[Meas.TRUE_MU] = mu
+    return meas
+
+
+def test_abs_engages_on_excessive_slip_and_lets_go_at_low_speed():
+    params = abs_params.load()
+    p, s = pack(params, select="fixed", fixed_road="dry", radius=0.305, dt=1e-3)
+    command, flags = np.zeros(4), np.zeros(3)
+    request = np.array([2600.0, 2600.0, 1450.0, 1450.0])
+    free = np.full(4, 20.0 / 0.305)
+    abs_step(p, s, measurement(20.0, free), request, command, flags)
+    assert np.array_equal(command, request) and flags[0] == 0 == flags[1]  # dormant
+    locked = free * np.array([0.5, 1.0, 1.0, 1.0])  # front-left at 50 % slip
+    abs_step(p, s, measurement(20.0, locked), request, command, flags)
+    assert command[0] < request[0] and flags[0] == 1.0 and flags[1] == 0.0
+    assert s[2] == 1.0 and s[5] == 0.0  # only that wheel engaged
+    # below the release speed the driver's request passes through again
+    slow = np.full(4, 1.0 / 0.305) * 0.5
+    for _ in range(50):  # the measured speed is low-passed over 10 ms
+        abs_step(p, s, measurement(1.0, slow), request, command, flags)
+    assert np.array_equal(command, request) and flags[0] == 0.0
+
+
+def test_oracle_picks_the_nearest_road_class():
+    params = abs_params.load()
+    p, s = pack(params, select="oracle", fixed_road=None, radius=0.305, dt=1e-3)
+    for mu, expected in ((0.97, 0), (0.48, 2), (0.27, 3), (0.73, 1)):
+        abs_step(
+            p, s, measurement(20.0, np.full(4, 60.0), mu=mu), np.zeros(4), np.zeros(4), np.zeros(3)
+        )
+        assert s[AS.SELECTED] == expected
+
+
+def test_slip_and_reference():
+    assert braking_slip(50.0, 0.3, 20.0) == pytest.approx(0.25)
+    assert braking_slip(80.0, 0.3, 20.0) == 0.0  # traction: not a braking slip
+    assert np.isfinite(braking_slip(0.0, 0.3, 0.0))  # standstill: floored speed
+    omegas = np.full(4, 19.0 / 0.3)
+    assert reference_step(0.0, omegas, 0.3, 0.0, False, 1e-3) == pytest.approx(19.0)
+    # braking: the accelerometer predicts, a wheel overshooting the car is believed slowly
+    fast = np.full(4, 25.0 / 0.3)
+    v = reference_step(20.0, fast, 0.3, -5.0, True, 1e-3)
+    assert 20.0 < v <= 20.0 + 1e-3 * 1.0 + 1e-12
+
+
+def test_manifold_is_the_single_corner_equilibrium():
+    car = VehicleParams()
+    m = manifold(1.0, 4000.0, car.wheel_inertia_front, car.wheel_radius)
+    k = int(np.argmax(m.torque))
+    # Psi = Fz mu (r + J (1 - lambda)/(m_c r)), written out at the peak
+    from frabs.vehicle.tire import Tire
+
+    slip, friction = Tire().longitudinal_curve(1.0, 4000.0, len(m.slip))
+    expected = (
+        4000.0
+        * friction[k]
+        * (
+            car.wheel_radius
+            + car.wheel_inertia_front * (1 - slip[k]) / (4000.0 / G * car.wheel_radius)
+        )
+    )
+    assert m.peak_torque == pytest.approx(expected)
+    for mu in (0.75, 0.5, 0.25):
+        front, rear = axle_manifolds(mu, car)
+        assert front.peak_torque > rear.peak_torque  # braking loads the front
+        assert front.slip_at_peak < axle_manifolds(1.0, car)[0].slip_at_peak
+
+
+def test_parameter_file_round_trip_and_validation(tmp_path):
+    params = abs_params.load()
+    assert params.names() == ["dry", "wet", "snow", "ice"]
+    path = params.save(tmp_path / "abs.json")
+    assert abs_params.load(path) == params
+    data = json.loads(path.read_text())
+    data["roads"][0]["front"]["t_min"] = 1e9
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    with pytest.raises(FrabsError, match=r"roads\[0\].front: need 0 <= t_min < t_max"):
+        abs_params.load(bad)
+    data = json.loads(path.read_text())
+    data["roads"][1]["rear"]["slop"] = 0.1
+    bad.write_text(json.dumps(data))
+    with pytest.raises(FrabsError, match="unknown key 'slop'"):
+        abs_params.load(bad)
+    bad.write_text("{not json")
+    with pytest.raises(FrabsError, match="not valid JSON"):
+        abs_params.load(bad)
+    with pytest.raises(FrabsError, match="no such ABS parameter file"):
+        abs_params.load(tmp_path)
