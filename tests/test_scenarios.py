@@ -38,7 +38,13 @@ def test_every_builtin_passes_the_checker(name):
 
 
 def test_builtins_are_the_papers():
-    assert set(scenarios.builtin_names()) == {"straight-brake", "training", "test", "abs-tuning"}
+    assert set(scenarios.builtin_names()) == {
+        "straight-brake",
+        "training",
+        "test",
+        "abs-tuning",
+        "validation",
+    }
 
 
 @pytest.mark.parametrize("road", ["dry", "wet", "snow", "ice"])

@@ -10,7 +10,9 @@ The PID works in force units: it computes the traction force the car needs
 (feed-forward of the target acceleration and of the road loads, plus PI
 feedback on the speed error with gains scheduled over the target speed),
 then maps it to the pedal through the force that full throttle (motor torque
-and power limits) or full brake would give. Anti-windup by conditional
+and power limits) or full brake would give. A programmed target that differs
+from the car's speed (a tracking segment that starts at another speed, a
+step in the program) is approached at a feasible rate, as a driver would. Anti-windup by conditional
 integration: the integral is frozen while the pedal is saturated and the
 error pushes further into saturation. The paper's data collection uses such a
 speed-dependent-gain PID (Sec. IV-B.1, after its ref. [20]).
@@ -31,6 +33,11 @@ from frabs.vehicle.powertrain import motor_torque_limit
 SPEED_FILTER_TIME = 0.1
 #: Deceleration demands below this [m/s^2] coast rather than brake.
 COAST_DECELERATION = 0.2
+#: The driver approaches a target speed that differs from the car's (at the start of a
+#: tracking segment, or after a step in the program) no faster than these [m/s^2]:
+#: feasible on every road, and above the ramps of the built-in profiles.
+TARGET_RISE = 1.2
+TARGET_FALL = 2.0
 
 MODE_PEDAL = 0
 MODE_SPEED = 1
@@ -62,6 +69,26 @@ class PidGains:
         if any(np.diff(self.speeds) <= 0):
             raise FrabsError("PID gain schedule: speeds must increase")
         return np.array([self.speeds, self.kp, self.ki], dtype=np.float64).T.copy()
+
+
+@nb.njit(cache=True)
+def approach_target(state, programmed, slope, speed, dt):
+    """The target the driver aims at: the programmed one, reached at a feasible rate.
+
+    ``state`` holds the current aimed target (NaN: start from ``speed``).
+    Returns (target, target slope) [m/s, m/s^2].
+    """
+    if state[0] != state[0]:
+        state[0] = speed
+    gap = programmed - state[0]
+    if gap > TARGET_RISE * dt:
+        state[0] += TARGET_RISE * dt
+        return state[0], TARGET_RISE
+    if gap < -TARGET_FALL * dt:
+        state[0] -= TARGET_FALL * dt
+        return state[0], -TARGET_FALL
+    state[0] = programmed
+    return programmed, slope
 
 
 def program_arrays(keyframes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

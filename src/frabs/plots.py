@@ -73,3 +73,76 @@ def manifolds(vehicle=None):
     axes[0].legend()
     fig.tight_layout()
     return fig
+
+
+def limit_cycle(tel: pd.DataFrame, manifold, beta, wheel: str = "fl", title: str = ""):
+    """Fig. 6a: a wheel's (slip, brake torque) path on the equilibrium manifold, with the
+    four switching lines of beta (Sigma_1..Sigma_4)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax.plot(manifold.slip, manifold.torque, "k", lw=1.5, label="equilibrium manifold Psi")
+    braking = tel[f"final_brake_tw_{wheel}"] < 0
+    slip = -tel.loc[braking, f"slip_{wheel}"]
+    torque = -tel.loc[braking, f"final_brake_tw_{wheel}"]
+    ax.plot(slip, torque, color="tab:red", lw=0.7, alpha=0.8, label=f"wheel {wheel} (ABS on)")
+    for value, name in ((beta.t_max, "T_bmax (Sigma_3)"), (beta.t_min, "T_bmin (Sigma_2)")):
+        ax.axhline(value, ls="--", lw=0.8, color="tab:blue")
+        ax.text(
+            0.98,
+            value,
+            name,
+            va="bottom",
+            ha="right",
+            fontsize=8,
+            color="tab:blue",
+            transform=ax.get_yaxis_transform(),
+        )
+    for value, name in (
+        (beta.slip_max, "lambda_max (Sigma_1)"),
+        (beta.slip_min, "lambda_min (Sigma_4)"),
+    ):
+        ax.axvline(value, ls=":", lw=0.8, color="tab:green")
+        ax.text(
+            value,
+            0.05 * manifold.peak_torque,
+            name,
+            rotation=90,
+            fontsize=8,
+            color="tab:green",
+            ha="right",
+        )
+    ax.set_xlim(0, min(1.0, max(0.4, float(slip.max()) * 1.2 if len(slip) else 0.4)))
+    ax.set_xlabel("braking slip lambda [-]")
+    ax.set_ylabel("brake torque [N m]")
+    ax.set_title(title or "ABS limit cycle around the peak of the manifold")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def abs_comparison(
+    logs: Mapping[str, pd.DataFrame], windows: list[tuple[float, float]], radius: float
+):
+    """Fig. 9: vehicle speed and front/rear wheel speeds (as omega r) of each ABS around
+    the braking events of a drive."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, len(windows), figsize=(5.5 * len(windows), 6.5), squeeze=False)
+    colours = dict(ROAD_COLOURS, adaptive="k", oracle="tab:purple", off="tab:gray")
+    for col, (t0, t1) in enumerate(windows):
+        for mode, tel in logs.items():
+            part = tel[(tel.time >= t0) & (tel.time <= t1)]
+            colour = colours.get(mode)
+            width = 1.6 if mode == "adaptive" else 0.9
+            axes[0, col].plot(part.time, part.vx, color=colour, lw=width, label=mode)
+            axes[1, col].plot(part.time, part.omega_fl * radius, color=colour, lw=width)
+            axes[1, col].plot(part.time, part.omega_rl * radius, color=colour, lw=0.6, ls="--")
+        axes[0, col].set_title(f"braking event {col + 1}")
+        axes[1, col].set_xlabel("time [s]")
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("vehicle speed v_x [m/s]")
+    axes[1, 0].set_ylabel("wheel speed omega r [m/s] (front -, rear --)")
+    axes[0, 0].legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    return fig

@@ -170,6 +170,16 @@ def pack(
     return p, s
 
 
+def abs_mode_of(scenario) -> str:
+    """The ABS mode a scenario asks for; ``road`` is the standard ABS of its road
+    (the nearest named surface when the road is a friction value)."""
+    from frabs.road import nearest_surface, parse_surface
+
+    if scenario.abs != "road":
+        return scenario.abs
+    return nearest_surface(parse_surface(scenario.road_label).mu)
+
+
 #: ABS modes of ``frabs simulate --abs``.
 MODES = ("off", "dry", "wet", "snow", "ice", "oracle", "adaptive")
 

@@ -11,7 +11,7 @@ The paper's two-step procedure (Sec. V-B) for our car:
    each candidate run on the two-phase ``abs-tuning`` maneuver of that road
    (Fig. 7) with sensor noise, keeps the candidate with the shortest total
    braking distance among those with no wheel lock and a peak slip of at most
-   0.3 above 15 km/h.
+   0.27 above 15 km/h.
 
 ``python -m frabs.abs.tuning --out FILE`` runs both steps and writes the
 parameter file (the shipped ``frabs/data/abs_params.json`` comes from it);
@@ -34,8 +34,9 @@ from frabs.road import SURFACES
 from frabs.vehicle.params import VehicleParams
 from frabs.vehicle.simulator import simulate
 
-#: Peak slip allowed on the tuning maneuver (the paper keeps its ABS below 0.27).
-MAX_SLIP = 0.3
+#: Peak slip allowed on the tuning maneuver: the paper's "safe threshold" (Sec. VI-C.2),
+#: which leaves a margin to the 0.3 asked of the adaptive ABS on the test drive.
+MAX_SLIP = 0.27
 
 GRID = {
     "a": (1.0, 1.05, 1.1),

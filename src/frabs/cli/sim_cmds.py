@@ -43,19 +43,15 @@ def _run_with_progress(run, scenario, **kwargs):
         return run(scenario, progress=lambda done, total: update(done), **kwargs)
 
 
-def abs_mode_of(scenario) -> str:
-    """The ABS mode a scenario asks for; ``road`` is the standard ABS of its road
-    (the nearest named surface when the road is a friction value)."""
-    from frabs.road import nearest_surface, parse_surface
+def _mode(scenario) -> str:
+    from frabs.abs.controller import abs_mode_of
 
-    if scenario.abs != "road":
-        return scenario.abs
-    return nearest_surface(parse_surface(scenario.road_label).mu)
+    return abs_mode_of(scenario)
 
 
 def _abs_controller(scenario, params_file, models):
     from frabs.abs import params as abs_params
-    from frabs.abs.controller import make_controller
+    from frabs.abs.controller import abs_mode_of, make_controller
     from frabs.vehicle.params import VehicleParams
 
     mode = abs_mode_of(scenario)
@@ -136,7 +132,7 @@ def simulate(
     payload = {
         "scenario": scen.name,
         "road": "profile" if friction is not None else scen.road_label,
-        "abs": abs_mode_of(scen),
+        "abs": _mode(scen),
         "seed": seed,
         "braking_distance_m": result.braking_distance_m,
         "brake_start_x_m": result.events[0].start_x if result.events else None,

@@ -13,7 +13,7 @@ from enum import IntEnum
 import numba as nb
 import numpy as np
 
-from frabs.driver import MODE_SPEED, pid_pedal, program_at
+from frabs.driver import MODE_SPEED, approach_target, pid_pedal, program_at
 from frabs.vehicle.dynamics import N_WORK, WORK_AX, WORK_COS_YAW, WORK_SIN_YAW, step
 from frabs.vehicle.hooks import controller_step
 from frabs.vehicle.measurements import N_MEAS, Meas
@@ -177,6 +177,7 @@ def run(
     steer_hint = np.zeros(1, dtype=np.int64)
     pid = np.zeros(3)
     pid[2] = np.nan  # the driver's speed filter starts at the first reading
+    aim = np.full(1, np.nan)  # the target the driver aims at (starts at the car's speed)
     meas = np.zeros(N_MEAS)
     requested = np.zeros(4)
     command = np.zeros(4)
@@ -185,6 +186,7 @@ def run(
     ring = np.zeros((max(delay, 1), 4))
     brake = np.zeros(4)
     motor = 0.0
+    tcs_cap = vp[VP.MOTOR_TORQUE_MAX]  # motor torque the traction control allows [N m]
     decay_b = math.exp(-h / vp[VP.BRAKE_TIME_CONSTANT])
     decay_m = math.exp(-h / vp[VP.MOTOR_TIME_CONSTANT])
     decay_a = math.exp(-h / sp[SP.ACC_FILTER_TIME]) if sp[SP.ACC_FILTER_TIME] > 0.0 else 0.0
@@ -231,22 +233,34 @@ def run(
             driver_due = driver_every
             mode, value, slope_v = program_at(t, drv_t, drv_mode, drv_value, drv_hint)
             if mode == MODE_SPEED:
-                target = value
                 # The driver reads the true speed: the noise seed then changes only the
                 # sensor readings, never the motion (until a controller reads the sensors).
-                pedal = pid_pedal(pid, gains, vp, value, slope_v, x[S.VX], driver_every * h)
+                target, slope_t = approach_target(aim, value, slope_v, x[S.VX], driver_every * h)
+                pedal = pid_pedal(pid, gains, vp, target, slope_t, x[S.VX], driver_every * h)
             else:
                 target = np.nan
                 pedal = min(1.0, max(-1.0, value))
-                pid[0] = 0.0  # tracking resumes with a fresh integral and filter
+                pid[0] = 0.0  # tracking resumes with a fresh integral, filter and aim
                 pid[1] = pedal
                 pid[2] = np.nan
+                aim[0] = np.nan
             throttle = pedal if pedal > 0.0 else 0.0
             brake_pedal = -pedal if pedal < 0.0 else 0.0
         u[U.STEER_D] = _interp(steer_t, steer_value, t, steer_hint, 0)
-        # ---- motor: torque and power limits, first-order lag
+        # ---- motor: torque and power limits, traction control, first-order lag
         omega_m = g_ratio * 0.5 * (x[S.OMEGA_RL] + x[S.OMEGA_RR])
         motor_req = throttle * motor_torque_limit(vp, omega_m)
+        if vp[VP.TRACTION_CONTROL_SLIP] > 0.0:
+            v_front = 0.5 * (x[S.OMEGA_FL] + x[S.OMEGA_FR]) * vp[VP.WHEEL_RADIUS]
+            v_rear = max(x[S.OMEGA_RL], x[S.OMEGA_RR]) * vp[VP.WHEEL_RADIUS]
+            spin = (v_rear - v_front) / max(v_front, 1.0)
+            if spin > vp[VP.TRACTION_CONTROL_SLIP]:
+                tcs_cap = max(0.0, min(tcs_cap, motor) - vp[VP.TRACTION_CONTROL_RATE] * h)
+            else:
+                tcs_cap = min(
+                    vp[VP.MOTOR_TORQUE_MAX], tcs_cap + 0.2 * vp[VP.TRACTION_CONTROL_RATE] * h
+                )
+            motor_req = min(motor_req, tcs_cap)
         motor = motor_req + (motor - motor_req) * decay_m
         # ---- brake request and controller hook
         tmax_f = vp[VP.BRAKE_TORQUE_MAX_FRONT]

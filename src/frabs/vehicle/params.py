@@ -186,6 +186,21 @@ class VehicleParams:
         "tau_e",
         "assumption: torque response of an inverter-fed PMSM plus driveline (10-30 ms)",
     )
+    traction_control_slip: float = _p(
+        0.10,
+        "-",
+        "lambda_TCS",
+        "assumption: rear traction slip (rear against front wheel speed) above which the "
+        "traction control cuts the motor torque, as every production EV does; 0 switches "
+        "the traction control off",
+    )
+    traction_control_rate: float = _p(
+        3000.0,
+        "N m/s",
+        "k_TCS",
+        "assumption: rate at which the traction control cuts motor torque (it gives it back "
+        "at a fifth of it)",
+    )
     # --- brakes --------------------------------------------------------------
     brake_torque_max_front: float = _p(
         2600.0,

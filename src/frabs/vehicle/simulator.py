@@ -134,8 +134,10 @@ def simulate(
     vehicle, sensors, tire
         Car, sensor and tire parameters (defaults: the documented car).
     controller
-        What runs in the loop's controller hook (default: none, the brake
-        torque follows the pedal).
+        What runs in the loop's controller hook. Default: the ABS the
+        scenario names (``abs``: ``off`` leaves the brake torque following the
+        pedal; ``adaptive`` needs an explicit controller, see
+        :func:`frabs.abs.adaptive.adaptive_controller`).
     gains
         The driver's PID gain schedule.
     seed
@@ -152,6 +154,10 @@ def simulate(
         from dataclasses import replace
 
         sensors = replace(sensors, enabled=0.0)
+    if controller is None and scenario.abs != "off":
+        from frabs.abs.controller import abs_mode_of, make_controller
+
+        controller = make_controller(abs_mode_of(scenario), vehicle, dt=dt)
     controller = controller or Controller()
     gains = gains or PidGains()
     if not (dt > 0 and math.isfinite(dt)):
