@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import make_scenario
-from frabs import scenarios
+from frabs import scenarios, telemetry
 from frabs.abs import params as abs_params
 from frabs.abs.controller import make_controller
 from frabs.errors import FrabsError
@@ -71,7 +71,7 @@ def test_car_stopping_mid_cycle_stays_finite_and_wheels_never_reverse():
     )
     result = simulate(scen, controller=make_controller("ice", CAR), seed=4)
     tel = result.telemetry
-    assert np.isfinite(tel.drop(columns="target_speed").to_numpy()).all()
+    assert np.isfinite(tel.drop(columns=list(telemetry.NULLABLE_COLUMNS)).to_numpy()).all()
     assert tel[["omega_fl", "omega_fr", "omega_rl", "omega_rr"]].to_numpy().min() >= 0.0
     assert result.events[0].stopped and not result.wheel_lock
     assert tel.vx.iloc[-1] == pytest.approx(0.0, abs=1e-3)

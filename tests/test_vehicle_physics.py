@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from conftest import make_scenario
-from frabs import scenarios
+from frabs import scenarios, telemetry
 from frabs.vehicle import _loop
 from frabs.vehicle.dynamics import N_WORK, _corner, evaluate, initial_state, rhs, step
 from frabs.vehicle.params import G, VehicleParams, tire_table
@@ -115,7 +115,7 @@ def test_standstill_hold_is_quiet(slope):
     t_stop = stopped[0].start_s + stopped[0].duration_s
     hold = tel[tel.time > t_stop]
     assert hold.time.iloc[-1] - t_stop == pytest.approx(10.0, abs=0.01)
-    assert np.isfinite(tel.drop(columns="target_speed").to_numpy()).all()
+    assert np.isfinite(tel.drop(columns=list(telemetry.NULLABLE_COLUMNS)).to_numpy()).all()
     omegas = tel[["omega_fl", "omega_fr", "omega_rl", "omega_rr"]].to_numpy()
     assert omegas.min() >= 0.0, "no wheel turns backwards"
     assert hold.vx.abs().max() < 0.3  # the car rocks on its tires once...

@@ -76,9 +76,9 @@ EXTRA_COLUMNS: dict[str, tuple[str, str]] = {
     "omega_rr": ("rad/s", "true wheel speed, rear-right"),
     "target_speed": ("m/s", "driver's target speed (NaN where the pedal is set directly)"),
     "abs_beta": ("-", "index of the ABS parameter set in use, driest road first (-1: no ABS)"),
-    "selected": ("-", "index of the road model selected by the estimator"),
+    "selected": ("-", "index of the road model selected by the estimator (-1: none)"),
     "selected_road": ("name", "name of the road model selected by the estimator"),
-    "mu_hat": ("-", "estimated friction, sum of likelihood times road friction"),
+    "mu_hat": ("-", "estimated friction, sum of likelihood times road friction (NaN: none)"),
     "acc_pred": ("m/s^2", "predicted longitudinal acceleration"),
 }
 
@@ -96,7 +96,7 @@ REQUIRED_COLUMNS: tuple[str, ...] = (
 STRING_COLUMNS = frozenset({"selected_road"})
 
 #: Columns where NaN is a legitimate value ("not applicable").
-NULLABLE_COLUMNS = frozenset({"target_speed"})
+NULLABLE_COLUMNS = frozenset({"target_speed", "mu_hat"})
 
 #: Columns holding flags or indices, resampled by nearest neighbour.
 DISCRETE_COLUMNS = frozenset({"ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "selected", "abs_beta"})

@@ -55,6 +55,8 @@ LOG_COLUMNS = (
     "omega_rr",
     "target_speed",
     "abs_beta",
+    "selected",
+    "mu_hat",
 )
 L = IntEnum("L", [(name.upper(), i) for i, name in enumerate(LOG_COLUMNS)])
 
@@ -131,7 +133,63 @@ def _interp(xs, ys, x, hint, k):
     return ys[i] + f * (ys[i + 1] - ys[i])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
+def _measure(
+    meas, x, t, bias_v, bias_a, acc, brake_pedal, throttle, motor, theta, mu, sp, rng, noisy
+):
+    """The sensor readings at time ``t``: what the controller and the log both see."""
+    meas[Meas.TIME] = t
+    meas[Meas.SPEED] = x[S.VX] + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
+    meas[Meas.ACC] = acc + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
+    for i in range(4):
+        meas[Meas.OMEGA_FL + i] = x[OMEGA0 + i] + (
+            normal(rng) * sp[SP.WHEEL_SPEED_NOISE] if noisy else 0.0
+        )
+    # pedals and motor torque read zero when released (the sensors' dead band)
+    bp = brake_pedal + (normal(rng) * sp[SP.PEDAL_NOISE] if noisy else 0.0)
+    gp = throttle + (normal(rng) * sp[SP.PEDAL_NOISE] if noisy else 0.0)
+    meas[Meas.BRAKE_PEDAL] = min(1.0, max(0.0, bp)) if brake_pedal > 0.0 else 0.0
+    meas[Meas.GAS_PEDAL] = min(1.0, max(0.0, gp)) if throttle > 0.0 else 0.0
+    mt = motor + (normal(rng) * sp[SP.TORQUE_NOISE] if noisy else 0.0)
+    meas[Meas.MOTOR_TORQUE] = max(mt, 0.0) if motor > 0.0 else 0.0
+    meas[Meas.SLOPE] = theta
+    meas[Meas.TRUE_MU] = 0.25 * (mu[0] + mu[1] + mu[2] + mu[3])
+
+
+@nb.njit(cache=True, inline="always")
+def _log_row(row, meas, x, w, brake, flags, theta, target):
+    """One telemetry row: the readings of ``meas`` and the true state."""
+    row[L.TIME] = meas[Meas.TIME]
+    row[L.BRAKE_PEDAL] = meas[Meas.BRAKE_PEDAL]
+    row[L.GAS_PEDAL] = meas[Meas.GAS_PEDAL]
+    row[L.SPEED] = meas[Meas.SPEED]
+    row[L.ACC] = meas[Meas.ACC]
+    row[L.FINAL_BRAKE_TW_RR] = -brake[3]
+    row[L.FINAL_BRAKE_TW_RL] = -brake[2]
+    row[L.FINAL_BRAKE_TW_FR] = -brake[1]
+    row[L.FINAL_BRAKE_TW_FL] = -brake[0]
+    row[L.MOTOR_TORQUE] = meas[Meas.MOTOR_TORQUE]
+    row[L.F_ROT_SPEED] = 0.5 * (meas[Meas.OMEGA_FL] + meas[Meas.OMEGA_FR])
+    row[L.R_ROT_SPEED] = 0.5 * (meas[Meas.OMEGA_RL] + meas[Meas.OMEGA_RR])
+    row[L.ABS_FRONT_ON_OFF] = flags[0]
+    row[L.ABS_REAR_ON_OFF] = flags[1]
+    row[L.SLOPE] = theta
+    row[L.MU] = meas[Meas.TRUE_MU]
+    row[L.X] = x[S.X]
+    row[L.Y] = x[S.Y]
+    row[L.VX] = x[S.VX]
+    row[L.AX] = w[WORK_AX]
+    row[L.YAW_RATE] = x[S.YAW_RATE]
+    for i in range(4):
+        row[L.SLIP_FL + i] = x[KAPPA0 + i]
+        row[L.OMEGA_FL + i] = x[OMEGA0 + i]
+    row[L.TARGET_SPEED] = target
+    row[L.ABS_BETA] = flags[2]
+    row[L.SELECTED] = flags[3]
+    row[L.MU_HAT] = flags[4]
+
+
+@nb.njit(cache=True, nogil=True)
 def run(
     x,
     vp,
@@ -181,8 +239,12 @@ def run(
     meas = np.zeros(N_MEAS)
     requested = np.zeros(4)
     command = np.zeros(4)
-    flags = np.zeros(3)  # ABS active front, rear; ABS parameter set in use (-1: none)
+    # ABS active front, rear; ABS parameter set in use; road model the estimator selects;
+    # estimated friction (-1, -1, NaN without them)
+    flags = np.zeros(5)
     flags[2] = -1.0
+    flags[3] = -1.0
+    flags[4] = np.nan
     ring = np.zeros((max(delay, 1), 4))
     brake = np.zeros(4)
     motor = 0.0
@@ -211,6 +273,7 @@ def run(
     driver_due = 0  # steps until the next driver update (now)
     log_due = log_every  # steps until the next log row
     slot = -1  # current slot of the brake delay line
+    _measure(meas, x, 0.0, bias_v, bias_a, 0.0, 0.0, 0.0, 0.0, theta, mu, sp, rng, noisy)
     k = 0
     while k < n_steps:
         t = k * h
@@ -269,22 +332,6 @@ def run(
         requested[1] = brake_pedal * tmax_f
         requested[2] = brake_pedal * tmax_r
         requested[3] = brake_pedal * tmax_r
-        if kind != 0:
-            meas[Meas.TIME] = t
-            meas[Meas.SPEED] = (
-                x[S.VX] + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
-            )
-            meas[Meas.ACC] = (
-                acc_filtered + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
-            )
-            for i in range(4):
-                meas[Meas.OMEGA_FL + i] = x[OMEGA0 + i] + (
-                    normal(rng) * sp[SP.WHEEL_SPEED_NOISE] if noisy else 0.0
-                )
-            meas[Meas.BRAKE_PEDAL] = brake_pedal
-            meas[Meas.MOTOR_TORQUE] = motor
-            meas[Meas.SLOPE] = theta
-            meas[Meas.TRUE_MU] = 0.25 * (mu[0] + mu[1] + mu[2] + mu[3])
         controller_step(kind, ctrl_params, ctrl_state, meas, requested, command, flags)
         # ---- brake hydraulics: pure delay then first-order lag
         slot += 1
@@ -350,46 +397,29 @@ def run(
                 events[e, Ev.STOPPED] = 1.0 if stopped else 0.0
                 if stopped and opt[Opt.STOP_ON_STANDSTILL] > 0.0 and stop_at < 0:
                     stop_at = k + int(round(opt[Opt.HOLD_TIME] / h))
-        # ---- log
+        # ---- sensors (for the controller's next step and the log) and the log
         log_due -= 1
+        if kind != 0 or log_due <= 0:
+            _measure(
+                meas,
+                x,
+                k * h,
+                bias_v,
+                bias_a,
+                acc_filtered,
+                brake_pedal,
+                throttle,
+                motor,
+                theta,
+                mu,
+                sp,
+                rng,
+                noisy,
+            )
         if log_due <= 0 and rows < log.shape[0]:
             log_due = log_every
-            row = log[rows]
+            _log_row(log[rows], meas, x, w, brake, flags, theta, target)
             rows += 1
-            row[L.TIME] = k * h
-            bp = brake_pedal + (normal(rng) * sp[SP.PEDAL_NOISE] if noisy else 0.0)
-            gp = throttle + (normal(rng) * sp[SP.PEDAL_NOISE] if noisy else 0.0)
-            row[L.BRAKE_PEDAL] = min(1.0, max(0.0, bp)) if brake_pedal > 0.0 else 0.0
-            row[L.GAS_PEDAL] = min(1.0, max(0.0, gp)) if throttle > 0.0 else 0.0
-            row[L.SPEED] = vx + bias_v + (normal(rng) * sp[SP.SPEED_NOISE] if noisy else 0.0)
-            row[L.ACC] = acc_filtered + bias_a + (normal(rng) * sp[SP.ACC_NOISE] if noisy else 0.0)
-            row[L.FINAL_BRAKE_TW_RR] = -brake[3]
-            row[L.FINAL_BRAKE_TW_RL] = -brake[2]
-            row[L.FINAL_BRAKE_TW_FR] = -brake[1]
-            row[L.FINAL_BRAKE_TW_FL] = -brake[0]
-            mt = motor + (normal(rng) * sp[SP.TORQUE_NOISE] if noisy else 0.0)
-            row[L.MOTOR_TORQUE] = max(mt, 0.0) if motor > 0.0 else 0.0
-            wn = sp[SP.WHEEL_SPEED_NOISE] if noisy else 0.0
-            row[L.F_ROT_SPEED] = 0.5 * (x[S.OMEGA_FL] + x[S.OMEGA_FR]) + (
-                normal(rng) * wn if noisy else 0.0
-            )
-            row[L.R_ROT_SPEED] = 0.5 * (x[S.OMEGA_RL] + x[S.OMEGA_RR]) + (
-                normal(rng) * wn if noisy else 0.0
-            )
-            row[L.ABS_FRONT_ON_OFF] = flags[0]
-            row[L.ABS_REAR_ON_OFF] = flags[1]
-            row[L.SLOPE] = theta
-            row[L.MU] = 0.25 * (mu[0] + mu[1] + mu[2] + mu[3])
-            row[L.X] = x[S.X]
-            row[L.Y] = x[S.Y]
-            row[L.VX] = vx
-            row[L.AX] = w[WORK_AX]
-            row[L.YAW_RATE] = x[S.YAW_RATE]
-            for i in range(4):
-                row[L.SLIP_FL + i] = x[KAPPA0 + i]
-                row[L.OMEGA_FL + i] = x[OMEGA0 + i]
-            row[L.TARGET_SPEED] = target
-            row[L.ABS_BETA] = flags[2]
         if stop_at >= 0 and k >= stop_at:
             break
         if k % 1024 == 0:

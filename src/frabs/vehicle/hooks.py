@@ -4,13 +4,15 @@ Every 1 ms step the loop hands the controller the sensor readings
 (:class:`frabs.vehicle.measurements.Meas`) and the brake torque the driver's
 pedal requests at each wheel; the controller returns the brake torque to
 command and its flags (ABS active front, rear; index of the ABS parameter set
-in use). Controllers are selected by an integer kind so the whole loop stays
-one compiled function.
+in use; road model selected by the friction estimator; estimated friction).
+Controllers are selected by an integer kind so the whole loop stays one
+compiled function.
 """
 
 from __future__ import annotations
 
 import numba as nb
+import numpy as np
 
 from frabs.abs.controller import abs_step
 
@@ -29,3 +31,5 @@ def controller_step(kind, params, state, meas, requested, command, flags):
     flags[0] = 0.0
     flags[1] = 0.0
     flags[2] = -1.0
+    flags[3] = -1.0
+    flags[4] = np.nan

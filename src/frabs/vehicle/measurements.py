@@ -19,6 +19,7 @@ class Meas(IntEnum):
     MOTOR_TORQUE = 8  # [N m] measured motor torque
     SLOPE = 9  # [rad] road slope (map or inclinometer)
     TRUE_MU = 10  # [-] true mean friction under the car (oracle controllers only)
+    GAS_PEDAL = 11  # [0..1] measured throttle pedal
 
 
 N_MEAS = len(Meas)

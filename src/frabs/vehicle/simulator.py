@@ -227,7 +227,7 @@ def simulate(
     if not np.all(np.isfinite(x)):
         raise FrabsError(f"simulation of '{scenario.name}' diverged (non-finite state)")
     frame = pd.DataFrame(log[:rows], columns=list(_loop.LOG_COLUMNS))
-    for flag in ("ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "abs_beta"):
+    for flag in ("ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "abs_beta", "selected"):
         frame[flag] = frame[flag].astype(np.int64)
     found = [
         BrakingEvent(
