@@ -57,9 +57,7 @@ def main() -> None:
         walls.append(result.wall_s)
     best, median = min(walls), statistics.median(walls)
     steps = result.duration_s / 1e-3
-    print(
-        f"mixed driving: {result.duration_s:.0f} s at 1 kHz ({steps:.0f} steps) on one core"
-    )
+    print(f"mixed driving: {result.duration_s:.0f} s at 1 kHz ({steps:.0f} steps) on one core")
     print(f"  loop wall time   best {best:.3f} s, median {median:.3f} s")
     print(
         f"  real-time factor best {result.duration_s / best:.0f}x, "

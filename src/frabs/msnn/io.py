@@ -1,0 +1,300 @@
+"""Saving and loading trained networks: a directory with ``model.json`` and ``weights.npz``.
+
+``model.json`` holds the format tag and version, the configuration
+(:meth:`ModelConfig.to_dict`), the learned physical parameters, the units and
+a description of the weights file with its SHA-256 checksum. ``weights.npz``
+holds the named float64 arrays (table in :mod:`frabs.msnn`).
+
+Loading never executes code from the files: JSON is parsed with the standard
+library and the arrays are read by ``numpy.load(..., allow_pickle=False)``.
+Everything is validated; a missing, foreign, corrupt or modified file gives a
+one-line :class:`~frabs.errors.FrabsError` that names it. Saving goes through
+:func:`frabs.fileio.atomic_dir`, so a model directory appears whole or not at all.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from frabs import __version__
+from frabs.errors import FrabsError
+from frabs.fileio import atomic_dir
+from frabs.msnn.config import PHYSICAL_ARCHITECTURES, ModelConfig
+from frabs.msnn.model import TrainedModel
+from frabs.msnn.specs import param_specs
+
+#: ``format`` tag of ``model.json``.
+FORMAT = "frabs-msnn"
+#: Current ``format_version``; loading accepts exactly the versions listed here.
+FORMAT_VERSION = 1
+SUPPORTED_VERSIONS = (1,)
+
+CONFIG_FILE = "model.json"
+WEIGHTS_FILE = "weights.npz"
+
+#: Refuse absurdly large files before reading them.
+MAX_CONFIG_BYTES = 4 * 1024 * 1024
+MAX_WEIGHTS_BYTES = 256 * 1024 * 1024
+
+#: Units of the inputs and output (keys of ``units`` besides the weight names).
+IO_UNITS = {
+    "Ts": "s",
+    "brake_pedal": "0..1",
+    "motor_torque": "N m",
+    "speed": "m/s",
+    "slope": "rad",
+    "acc": "m/s^2",
+}
+
+_TOP_KEYS = {
+    "format",
+    "format_version",
+    "frabs_version",
+    "arch",
+    "Ts",
+    "n",
+    "hyper",
+    "normalisation",
+    "constants",
+    "nominal",
+    "road",
+    "training",
+    "physical",
+    "units",
+    "weights",
+}
+
+
+def units_for(config: ModelConfig) -> dict[str, str]:
+    """The ``units`` block: inputs, output and every weight array."""
+    units = dict(IO_UNITS)
+    for spec in param_specs(config.arch, config.hyper):
+        units[spec.name] = spec.unit
+    return units
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def is_model_directory(path: Path) -> bool:
+    """Whether ``path`` holds a ``model.json`` tagged as a frabs model (not validated)."""
+    try:
+        doc = json.loads((path / CONFIG_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and doc.get("format") == FORMAT
+
+
+def save_model(model: TrainedModel, path: str | os.PathLike) -> Path:
+    """Write ``model`` to the directory ``path`` (created, or replaced if it is a model).
+
+    Raises
+    ------
+    FrabsError
+        ``path`` is a file, or a non-empty directory that is not a frabs model
+        (it is never overwritten).
+    """
+    target = Path(path)
+    if target.exists():
+        if not target.is_dir():
+            raise FrabsError(f"{target}: exists and is not a directory")
+        if any(target.iterdir()) and not is_model_directory(target):
+            raise FrabsError(
+                f"{target}: a non-empty directory that is not a frabs model; refusing to replace it"
+            )
+    config = model.config
+    weights = {name: np.asarray(model.weights[name], dtype=np.float64) for name in model.weights}
+    doc: dict[str, Any] = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "frabs_version": __version__,
+        **config.to_dict(),
+        "physical": model.physical,
+        "units": units_for(config),
+    }
+    with atomic_dir(target) as tmp:
+        np.savez(tmp / WEIGHTS_FILE, **weights)
+        doc["weights"] = {
+            "file": WEIGHTS_FILE,
+            "sha256": _sha256(tmp / WEIGHTS_FILE),
+            "arrays": {name: list(array.shape) for name, array in weights.items()},
+        }
+        text = json.dumps(_plain(doc), indent=2, allow_nan=False)
+        (tmp / CONFIG_FILE).write_text(text + "\n", encoding="utf-8")
+    return target
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"non-standard JSON constant {name}")
+
+
+def _read_config(path: Path) -> dict[str, Any]:
+    file = path / CONFIG_FILE
+    if not file.is_file():
+        raise FrabsError(f"{path}: not a frabs model directory (no {CONFIG_FILE})")
+    size = file.stat().st_size
+    if size > MAX_CONFIG_BYTES:
+        raise FrabsError(f"{file}: {size} bytes, too large for a model configuration")
+    try:
+        text = file.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise FrabsError(f"{file}: not UTF-8 text (corrupt file?)") from None
+    try:
+        doc = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise FrabsError(
+            f"{file}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
+        ) from None
+    except (ValueError, RecursionError) as exc:
+        raise FrabsError(f"{file}: invalid JSON: {exc}") from None
+    if not isinstance(doc, dict):
+        raise FrabsError(f"{file}: expected a JSON object at the top level")
+    if doc.get("format") != FORMAT:
+        raise FrabsError(f"{file}: not a frabs model (format {doc.get('format')!r})")
+    version = doc.get("format_version")
+    if isinstance(version, bool) or version not in SUPPORTED_VERSIONS:
+        raise FrabsError(
+            f"{file}: unsupported format_version {version!r} (this frabs reads "
+            f"{', '.join(map(str, SUPPORTED_VERSIONS))})"
+        )
+    keys = set(doc)
+    if keys - _TOP_KEYS:
+        raise FrabsError(f"{file}: unknown key '{sorted(keys - _TOP_KEYS)[0]}'")
+    if _TOP_KEYS - keys:
+        raise FrabsError(f"{file}: missing key '{sorted(_TOP_KEYS - keys)[0]}'")
+    if not isinstance(doc["frabs_version"], str):
+        raise FrabsError(f"{file}: 'frabs_version' must be a string")
+    return doc
+
+
+def _weights_block(doc: dict[str, Any], file: Path) -> tuple[str, str, dict[str, Any]]:
+    block = doc["weights"]
+    if not isinstance(block, dict) or set(block) != {"file", "sha256", "arrays"}:
+        raise FrabsError(f"{file}: 'weights' must be an object with file, sha256, arrays")
+    name, digest, arrays = block["file"], block["sha256"], block["arrays"]
+    if (
+        not isinstance(name, str)
+        or not re.fullmatch(r"[A-Za-z0-9_.-]+\.npz", name)
+        or name.startswith(".")
+    ):
+        raise FrabsError(f"{file}: 'weights.file' must be a plain .npz file name, got {name!r}")
+    if not isinstance(digest, str) or not re.fullmatch(r"[0-9a-f]{64}", digest):
+        raise FrabsError(f"{file}: 'weights.sha256' must be 64 hexadecimal digits")
+    if not isinstance(arrays, dict):
+        raise FrabsError(f"{file}: 'weights.arrays' must be an object")
+    return name, digest, arrays
+
+
+def _read_arrays(path: Path, digest: str) -> dict[str, np.ndarray]:
+    if not path.is_file():
+        raise FrabsError(f"{path}: missing weights file")
+    size = path.stat().st_size
+    if size > MAX_WEIGHTS_BYTES:
+        raise FrabsError(f"{path}: {size} bytes, too large for a weights file")
+    if _sha256(path) != digest:
+        raise FrabsError(
+            f"{path}: checksum does not match model.json (corrupt or modified weights file)"
+        )
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            if not isinstance(npz, np.lib.npyio.NpzFile):
+                raise FrabsError(f"{path}: not an .npz archive of named arrays")
+            arrays = {key: npz[key] for key in npz.files}
+    except FrabsError:
+        raise
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FrabsError(f"{path}: cannot read the weights: {first}") from None
+    for key, value in arrays.items():
+        if not isinstance(value, np.ndarray):  # numpy returns raw bytes for non-.npy members
+            raise FrabsError(f"{path}: cannot read the weights: member '{key}' is not an array")
+    return arrays
+
+
+def load_model(path: str | os.PathLike) -> TrainedModel:
+    """Load and validate a model directory written by :func:`save_model`.
+
+    ``path`` is the directory (or its ``model.json``). The configuration,
+    the checksum, the names, shapes, dtypes and signs of the weight arrays,
+    the recorded physical parameters and units are all checked.
+
+    Raises
+    ------
+    FrabsError
+        One line naming the file and the problem.
+    """
+    path = Path(path)
+    if path.is_file() and path.name == CONFIG_FILE:
+        path = path.parent
+    if not path.exists():
+        raise FrabsError(f"{path}: no such model directory")
+    if not path.is_dir():
+        raise FrabsError(f"{path}: is a file, expected a model directory with {CONFIG_FILE}")
+    doc = _read_config(path)
+    file = path / CONFIG_FILE
+    config = ModelConfig.from_dict(
+        {
+            k: doc[k]
+            for k in (
+                "arch",
+                "Ts",
+                "n",
+                "hyper",
+                "normalisation",
+                "constants",
+                "nominal",
+                "road",
+                "training",
+            )
+        },
+        str(file),
+    )
+    name, digest, shapes = _weights_block(doc, file)
+    arrays = _read_arrays(path / name, digest)
+    model = TrainedModel(config, arrays, source=str(path / name))
+    recorded = {k: list(v) if isinstance(v, list) else v for k, v in shapes.items()}
+    actual = {k: list(v.shape) for k, v in model.weights.items()}
+    if recorded != actual:
+        raise FrabsError(f"{file}: 'weights.arrays' does not match the arrays in {name}")
+    physical = doc["physical"]
+    if not isinstance(physical, dict) or set(physical) != set(model.physical):
+        raise FrabsError(f"{file}: 'physical' does not list the model's physical parameters")
+    for key, value in model.physical.items():
+        stored = physical[key]
+        if (
+            isinstance(stored, bool)
+            or not isinstance(stored, (int, float))
+            or not math.isclose(float(stored), value, rel_tol=1e-9, abs_tol=0.0)
+        ):
+            raise FrabsError(f"{file}: 'physical.{key}' does not match the weights")
+    if doc["units"] != units_for(config):
+        raise FrabsError(f"{file}: 'units' do not match the architecture {config.arch}")
+    if config.arch not in PHYSICAL_ARCHITECTURES and physical:
+        raise FrabsError(f"{file}: {config.arch} has no physical parameters")
+    return model

@@ -1,0 +1,543 @@
+"""Supervised training (Sec. IV-B.2): MSE loss, Adam, mini-batches of 128, 200 epochs.
+
+All input windows and their features are built once as tensors; every epoch
+shuffles them with a seeded ``torch.Generator`` and walks through contiguous
+mini-batches, without a DataLoader. The forward and backward passes are the
+graph-free ones of :mod:`frabs.msnn.torch_models`; the optimiser is
+``torch.optim.Adam`` on one flat tensor of raw parameters
+(:mod:`frabs.msnn.specs` explains the parameterisation).
+
+Determinism: the same data, options and seed give bit-identical weights
+(float64 arithmetic, a fixed number of torch threads during training, one
+``numpy.random.SeedSequence`` per run whose children seed the initialisation
+and the shuffling).
+
+Two options go beyond the paper and are documented in ``docs/msnn.md``:
+
+* ``phys_prior`` (default 1e-3): adds ``phys_prior * sum(ln(p / p_nominal)^2)``
+  over the physical parameters to the loss. Eq. (5) fed by learnable FIR
+  torques is invariant to scaling ``m, c_v, k_d, I_wf, I_wr`` and the FIR
+  weights by a common factor, and ``c_r`` trades off against the data-driven
+  biases, so the data alone cannot pin these values; the prior picks, among
+  equally good fits, the one closest to the nominal car. Set it to 0 for the
+  paper's plain MSE.
+* a validation split with early stopping (``val_fraction``, ``patience``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from frabs import __version__
+from frabs.errors import FrabsError
+from frabs.msnn.config import (
+    ARCHITECTURES,
+    GRAVITY,
+    PHYSICAL_ARCHITECTURES,
+    Hyper,
+    ModelConfig,
+    VehicleNominal,
+)
+from frabs.msnn.metrics import scores
+from frabs.msnn.model import TrainedModel
+from frabs.msnn.specs import ParamSpec, initial_theta, param_specs
+from frabs.msnn.windows import Windows, at_rate, windows_from_telemetry
+from frabs.road import Surface, parse_surface
+from frabs.telemetry import Telemetry, read_telemetry
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """A trained model and the report of its training run.
+
+    ``report`` keys: ``arch``, ``rmse``, ``fvu``, ``samples`` (training
+    split), ``val_rmse``, ``val_fvu``, ``val_samples`` (None without
+    validation), ``epochs`` (run), ``best_epoch``, ``wall_s`` (training loop
+    only), ``physical`` (SI, ``msnn*`` only), ``road``, ``history`` (training
+    MSE per epoch), ``val_history``.
+    """
+
+    model: TrainedModel
+    report: dict[str, Any]
+
+
+class FlatParams:
+    """All raw parameters in one flat tensor; weights and gradients as named views.
+
+    Layout: ``exp``-kind arrays, ``exp``-kind scalars, ``lin``-kind scalars,
+    ``lin``-kind arrays. The weights follow from the raw parameters in three
+    vector operations, the scalars are one contiguous block (read and written
+    in one operation each), and every array (or stacked pair of
+    :data:`~frabs.msnn.torch_models.JOINT`) has a view in ``w_views`` and
+    ``g_views`` that the architectures read and write in place.
+    """
+
+    def __init__(
+        self,
+        specs: Sequence[ParamSpec],
+        theta0: dict[str, np.ndarray],
+        torch_mod,
+        joints: Sequence[tuple[str, str, str]] = (),
+        prior: float = 0.0,
+    ):
+        torch = torch_mod
+        self._torch = torch
+
+        def group(kind: str, scalar: bool) -> list[ParamSpec]:
+            return [s for s in specs if s.kind == kind and (s.shape == ()) == scalar]
+
+        exp_a, exp_s, lin_s, lin_a = (
+            group("exp", False),
+            group("exp", True),
+            group("lin", True),
+            group("lin", False),
+        )
+        ordered = exp_a + exp_s + lin_s + lin_a
+        self.names = [s.name for s in specs]
+        self.specs = {s.name: s for s in specs}
+        self.slices: dict[str, tuple[int, int]] = {}
+        start = 0
+        for s in ordered:
+            self.slices[s.name] = (start, start + s.size)
+            start += s.size
+        e = sum(s.size for s in exp_a + exp_s)
+        s0 = sum(s.size for s in exp_a)
+        s1 = s0 + len(exp_s) + len(lin_s)
+        dt = torch.float64
+        self.theta = torch.tensor(
+            np.concatenate([theta0[s.name].ravel() for s in ordered]), dtype=dt
+        )
+        base = np.concatenate([s.base.ravel() for s in ordered])
+        self.base_exp = torch.tensor(base[:e], dtype=dt)
+        self.scale_lin = torch.tensor(base[e:], dtype=dt)
+        mask = np.concatenate([np.full(s.size, 1.0 if s.physical else 0.0) for s in ordered])
+        self.prior = float(prior)
+        self.prior_grad = torch.tensor(2.0 * self.prior * mask, dtype=dt)
+        self.prior_mask = torch.tensor(mask, dtype=dt)
+        self.w = torch.empty_like(self.theta)
+        self.g = torch.zeros_like(self.theta)
+        self.theta_g = torch.zeros_like(self.theta)
+        # fixed views used at every step
+        self._theta_exp, self._theta_lin = self.theta[:e], self.theta[e:]
+        self._w_exp, self._w_lin = self.w[:e], self.w[e:]
+        self._g_exp, self._g_lin = self.g[:e], self.g[e:]
+        self._tg_exp, self._tg_lin = self.theta_g[:e], self.theta_g[e:]
+        self.scalar_names = [s.name for s in exp_s + lin_s]
+        self._w_scalars = self.w[s0:s1]
+        self._g_scalars = self.g[s0:s1]
+        self.w_views: dict[str, Any] = {}
+        self.g_views: dict[str, Any] = {}
+        for spec in exp_a + lin_a:
+            a, b = self.slices[spec.name]
+            self.w_views[spec.name] = self.w[a:b].view(spec.shape)
+            self.g_views[spec.name] = self.g[a:b].view(spec.shape)
+        for name, first, second in joints:
+            a, b = self.slices[first][0], self.slices[second][1]
+            if self.slices[first][1] != self.slices[second][0]:  # pragma: no cover
+                raise RuntimeError(f"{first} and {second} must be adjacent")
+            same = self.specs[first].shape == self.specs[second].shape
+            shape = (2, -1) if same else (self.specs[first].shape[0] + 1, -1)
+            self.w_views[name] = self.w[a:b].view(shape)
+            self.g_views[name] = self.g[a:b].view(shape)
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Recompute the weights from the raw parameters (in place)."""
+        torch = self._torch
+        torch.exp(self._theta_exp, out=self._w_exp)
+        self._w_exp.mul_(self.base_exp)
+        torch.mul(self._theta_lin, self.scale_lin, out=self._w_lin)
+
+    def fast_weights(self) -> dict[str, Any]:
+        """Named weights: tensor views, and Python floats for the scalars."""
+        weights = dict(self.w_views)
+        weights.update(zip(self.scalar_names, self._w_scalars.tolist(), strict=True))
+        return weights
+
+    def set_scalar_grads(self, grads: dict[str, float]) -> None:
+        """Store the scalar gradients returned by an architecture's ``backward``."""
+        values = [grads[name] for name in self.scalar_names]
+        self._g_scalars.copy_(self._torch.tensor(values, dtype=self.g.dtype))
+
+    def theta_grad(self):
+        """Gradient with respect to the raw parameters, with the physical prior's term."""
+        torch = self._torch
+        torch.mul(self._g_exp, self._w_exp, out=self._tg_exp)
+        torch.mul(self._g_lin, self.scale_lin, out=self._tg_lin)
+        if self.prior:
+            self.theta_g.addcmul_(self.theta, self.prior_grad)
+        return self.theta_g
+
+    def export(self) -> dict[str, np.ndarray]:
+        """Named float64 weight arrays (copies), in the specs' order."""
+        w = self.w.numpy()
+        out = {}
+        for name in self.names:
+            a, b = self.slices[name]
+            out[name] = w[a:b].reshape(self.specs[name].shape).copy()
+        return out
+
+
+class Adam:
+    """Adam (Kingma and Ba, 2015, Algorithm 1) on one flat tensor.
+
+    The same update as ``torch.optim.Adam`` with its defaults (betas 0.9 and
+    0.999, eps 1e-8 added outside the square root, no weight decay), without
+    its per-step bookkeeping, which costs more than the update for a few
+    hundred parameters. ``tests/test_msnn_training.py`` checks the two agree.
+    """
+
+    def __init__(
+        self, theta, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8
+    ):
+        import torch
+
+        self.theta = theta
+        self.lr = lr
+        self.b1, self.b2 = betas
+        self.eps = eps
+        self.m = torch.zeros_like(theta)
+        self.v = torch.zeros_like(theta)
+        self.t = 0
+
+    def step(self, grad) -> None:
+        """One update of ``theta`` in place."""
+        self.t += 1
+        self.m.lerp_(grad, 1.0 - self.b1)
+        self.v.mul_(self.b2).addcmul_(grad, grad, value=1.0 - self.b2)
+        bias1 = 1.0 - self.b1**self.t
+        bias2 = 1.0 - self.b2**self.t
+        denom = (self.v.sqrt() / math.sqrt(bias2)).add_(self.eps)
+        self.theta.addcdiv_(self.m, denom, value=-self.lr / bias1)
+
+
+def _check_int(value: Any, low: int, high: int, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise FrabsError(f"{what} must be an integer, got {value!r}")
+    if not (low <= int(value) <= high):
+        raise FrabsError(f"{what} = {value} outside [{low}, {high}]")
+    return int(value)
+
+
+def _check_float(value: Any, low: float, high: float, what: str) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise FrabsError(f"{what} must be a number, got {value!r}") from None
+    if not (math.isfinite(out) and low <= out <= high):
+        raise FrabsError(f"{what} = {value!r} outside [{low:g}, {high:g}]")
+    return out
+
+
+def _as_logs(data: Any, Ts: float, resample: bool, what: str) -> list[Telemetry]:
+    if isinstance(data, (Telemetry, str, os.PathLike)):
+        data = [data]
+    if not isinstance(data, Sequence) or len(data) == 0:
+        raise FrabsError(f"no {what} telemetry given")
+    logs = []
+    for item in data:
+        if isinstance(item, Telemetry):
+            logs.append(at_rate(item, Ts, resample=resample))
+        else:
+            logs.append(read_telemetry(item, expected_rate_hz=1.0 / Ts, resample=resample))
+    return logs
+
+
+def _split(win: Windows, fraction: float) -> tuple[Windows, Windows]:
+    """Last ``fraction`` of every file's samples for validation (time-contiguous blocks)."""
+    val = np.zeros(win.samples, dtype=bool)
+    for index in np.unique(win.file):
+        rows = np.flatnonzero(win.file == index)
+        count = int(math.ceil(fraction * rows.size))
+        if count:
+            val[rows[-count:]] = True
+    return win.select(~val), win.select(val)
+
+
+def _road(road: Any) -> Surface | None:
+    if road is None or isinstance(road, Surface):
+        return road
+    return parse_surface(road)
+
+
+def _progress(enabled: bool, epochs: int):
+    if not enabled:
+        return None
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(
+        TextColumn("training"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("loss {task.fields[loss]}"),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=True,
+    )
+    bar.start()
+    bar.add_task("train", total=epochs, loss="-")
+    return bar
+
+
+def train(
+    data: Telemetry | str | os.PathLike | Sequence[Telemetry | str | os.PathLike],
+    arch: str = "msnn",
+    *,
+    hyper: Hyper | dict[str, Any] | None = None,
+    nominal: VehicleNominal | dict[str, float] | None = None,
+    road: str | float | Surface | None = None,
+    epochs: int = 200,
+    batch_size: int = 128,
+    lr: float = 5e-3,
+    seed: int = 0,
+    val_fraction: float = 0.0,
+    val_data: Any = None,
+    patience: int | None = None,
+    phys_prior: float = 1e-3,
+    resample: bool = False,
+    progress: bool = False,
+    threads: int = 1,
+) -> TrainResult:
+    """Train one network on one or several logs.
+
+    Parameters
+    ----------
+    data
+        Telemetry objects or paths (``.csv``/``.parquet``) in the schema.
+    arch : {"msnn", "msnn-fl", "msnn18", "gpnn"}
+        Architecture (``docs/msnn.md``).
+    hyper
+        Hyperparameters (defaults: Table 1 of the paper).
+    nominal
+        Initial physical values (defaults: a generic C-segment car).
+    road
+        Road label stored with the network: ``dry``, ``wet``, ``snow``, ``ice`` or a
+        friction coefficient. ``msnn-fl`` starts its friction limit from it.
+    epochs, batch_size, lr
+        Adam schedule (Sec. IV-B.2: 200 epochs, batches of 128; the learning
+        rate is not given in the paper).
+    seed
+        Seeds initialisation and shuffling.
+    val_fraction
+        Hold out the last fraction of every log for validation (0: none).
+    val_data
+        Separate validation logs (instead of ``val_fraction``).
+    patience
+        Early stopping: stop after this many epochs without a better
+        validation MSE and keep the best weights (needs validation data).
+    phys_prior
+        Weight of the log-normal prior on the physical parameters (module docstring).
+    resample
+        Resample logs whose rate is not ``1 / hyper.Ts`` instead of failing.
+    progress
+        Show a progress bar on stderr.
+    threads
+        Torch threads during training (1 is fastest for these small networks).
+
+    Returns
+    -------
+    TrainResult
+    """
+    import torch
+
+    if arch not in ARCHITECTURES:
+        raise FrabsError(f"unknown architecture '{arch}' (use {', '.join(ARCHITECTURES)})")
+    if hyper is None:
+        hyper = Hyper()
+    elif not isinstance(hyper, Hyper):
+        hyper = Hyper.from_mapping(hyper)
+    if nominal is None:
+        nominal = VehicleNominal()
+    elif not isinstance(nominal, VehicleNominal):
+        nominal = VehicleNominal.from_mapping(nominal)
+    surface = _road(road)
+    epochs = _check_int(epochs, 1, 100_000, "epochs")
+    batch_size = _check_int(batch_size, 1, 1_000_000, "batch size")
+    seed = _check_int(seed, 0, 2**63 - 1, "seed")
+    threads = _check_int(threads, 1, 1024, "threads")
+    lr = _check_float(lr, 1e-8, 10.0, "learning rate")
+    val_fraction = _check_float(val_fraction, 0.0, 0.9, "validation fraction")
+    phys_prior = _check_float(phys_prior, 0.0, 1e6, "phys_prior")
+    if patience is not None:
+        patience = _check_int(patience, 1, 100_000, "patience")
+
+    logs = _as_logs(data, hyper.Ts, resample, "training")
+    win = windows_from_telemetry(logs, hyper.n, pad=False)
+    if val_data is not None:
+        val_logs = _as_logs(val_data, hyper.Ts, resample, "validation")
+        train_win = win
+        val_win: Windows | None = windows_from_telemetry(val_logs, hyper.n, pad=False)
+    elif val_fraction > 0:
+        train_win, val_win = _split(win, val_fraction)
+    else:
+        train_win, val_win = win, None
+    if patience is not None and val_win is None:
+        raise FrabsError("early stopping (patience) needs validation data or a validation fraction")
+    if train_win.samples < 2:
+        raise FrabsError(f"only {train_win.samples} training samples with full windows")
+
+    torque_scale = float(np.max(np.abs(train_win.te)))
+    speed_scale = float(np.max(np.abs(train_win.v)))
+    if torque_scale <= 0:
+        raise FrabsError("motor_torque is zero in all training samples: nothing to normalise by")
+    if speed_scale <= 0:
+        raise FrabsError("speed is zero in all training samples: nothing to normalise by")
+    base_cfg = ModelConfig(
+        arch=arch,
+        hyper=hyper,
+        brake_scale=1.0,
+        torque_scale=torque_scale,
+        speed_scale=speed_scale,
+        r_f=nominal.r_f,
+        r_r=nominal.r_r,
+        g=GRAVITY,
+        nominal=nominal,
+        road_name=surface.name if surface else None,
+        road_mu=surface.mu if surface else None,
+    )
+    specs = param_specs(
+        arch,
+        hyper,
+        nominal=nominal,
+        normalisation=base_cfg.normalisation,
+        road_mu=surface.mu if surface else None,
+    )
+    init_ss, shuffle_ss = np.random.SeedSequence(seed).spawn(2)
+    init_rng = np.random.default_rng(init_ss)
+    theta0 = {s.name: initial_theta(s, init_rng) for s in specs}
+
+    from frabs.msnn.torch_models import JOINT, make_arch, to_tensors
+
+    impl = make_arch(base_cfg)
+    old_threads = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    bar = _progress(progress, epochs)
+    try:
+        with torch.inference_mode():
+            params = FlatParams(specs, theta0, torch, JOINT[arch], phys_prior)
+            X = to_tensors(impl.features(train_win))
+            y = torch.as_tensor(train_win.acc, dtype=torch.float64)
+            Xv = to_tensors(impl.features(val_win)) if val_win is not None else None
+            yv = torch.as_tensor(val_win.acc, dtype=torch.float64) if val_win is not None else None
+            generator = torch.Generator().manual_seed(int(shuffle_ss.generate_state(1)[0]))
+            optimizer = Adam(params.theta, lr)
+            history: list[float] = []
+            val_history: list[float] = []
+            best = (math.inf, None, 0)  # (val mse, theta, epoch)
+            S = int(y.shape[0])
+            keys = list(X)
+            shuffled = {k: torch.empty_like(v) for k, v in X.items()}
+            y_shuffled = torch.empty_like(y)
+            batches = [torch.split(shuffled[k], batch_size) for k in keys]
+            y_batches = torch.split(y_shuffled, batch_size)
+            start = time.perf_counter()
+            epoch = 0
+            for epoch in range(1, epochs + 1):
+                perm = torch.randperm(S, generator=generator)
+                for name, v in X.items():  # preallocated buffers: no page faults per epoch
+                    torch.index_select(v, 0, perm, out=shuffled[name])
+                torch.index_select(y, 0, perm, out=y_shuffled)
+                sse = torch.zeros((), dtype=torch.float64)
+                for yb, *parts in zip(y_batches, *batches, strict=True):
+                    batch = dict(zip(keys, parts, strict=True))
+                    params.refresh()
+                    w = params.fast_weights()
+                    out, cache = impl.forward(w, batch)
+                    err = out - yb
+                    sse += torch.dot(err, err)
+                    params.set_scalar_grads(
+                        impl.backward(w, batch, cache, err * (2.0 / yb.shape[0]), params.g_views)
+                    )
+                    optimizer.step(params.theta_grad())
+                history.append(float(sse) / S)
+                params.refresh()
+                if Xv is not None:
+                    out, _ = impl.forward(params.fast_weights(), Xv)
+                    val_mse = float(torch.mean((out - yv) ** 2))
+                    val_history.append(val_mse)
+                    if patience is not None:  # early stopping keeps the best weights
+                        if val_mse < best[0]:
+                            best = (val_mse, params.theta.clone(), epoch)
+                        elif epoch - best[2] >= patience:
+                            break
+                if bar is not None:
+                    bar.update(bar.task_ids[0], advance=1, loss=f"{history[-1]:.4g}")
+            wall = time.perf_counter() - start
+            if best[1] is not None:
+                params.theta.copy_(best[1])
+                params.refresh()
+            if not bool(torch.isfinite(params.w).all()):
+                raise FrabsError(
+                    f"training diverged (non-finite weights) with learning rate {lr:g}; "
+                    "lower --lr or check the data"
+                )
+            weights = params.export()
+    finally:
+        torch.set_num_threads(old_threads)
+        if bar is not None:
+            bar.stop()
+
+    provisional = TrainedModel(base_cfg, weights)
+    fit = scores(
+        train_win.acc,
+        provisional.predict_windows(train_win.pb, train_win.te, train_win.v, train_win.theta),
+    )
+    if val_win is not None:
+        val = scores(
+            val_win.acc,
+            provisional.predict_windows(val_win.pb, val_win.te, val_win.v, val_win.theta),
+        )
+    else:
+        val = {"rmse": None, "fvu": None, "samples": None}
+    best_epoch = best[2] if best[1] is not None else epoch
+    meta = {
+        "data": [t.source for t in logs],
+        "samples": fit["samples"],
+        "rmse": fit["rmse"],
+        "fvu": fit["fvu"],
+        "val_samples": val["samples"],
+        "val_rmse": val["rmse"],
+        "val_fvu": val["fvu"],
+        "epochs": epoch,
+        "epochs_requested": epochs,
+        "best_epoch": best_epoch,
+        "batch_size": batch_size,
+        "optimizer": "adam",
+        "lr": lr,
+        "loss": "mse",
+        "phys_prior": phys_prior,
+        "val_fraction": val_fraction,
+        "patience": patience,
+        "seed": seed,
+        "wall_s": wall,
+        "frabs_version": __version__,
+        "torch_version": torch.__version__,
+    }
+    cfg = ModelConfig(**{**base_cfg.__dict__, "training": meta})
+    model = TrainedModel(cfg, weights)
+    report = {
+        "arch": arch,
+        "rmse": fit["rmse"],
+        "fvu": fit["fvu"],
+        "samples": fit["samples"],
+        "val_rmse": val["rmse"],
+        "val_fvu": val["fvu"],
+        "val_samples": val["samples"],
+        "epochs": epoch,
+        "best_epoch": best_epoch,
+        "wall_s": wall,
+        "road": cfg.road,
+        "history": history,
+        "val_history": val_history,
+    }
+    if arch in PHYSICAL_ARCHITECTURES:
+        report["physical"] = model.physical
+    return TrainResult(model, report)
