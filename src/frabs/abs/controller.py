@@ -46,8 +46,10 @@ class AP(IntEnum):
     RELEASE_SPEED = 5
     RADIUS = 6
     DT = 7
-    N_ROADS = 8
-    ROADS = 9
+    ENGAGE_FRONT = 8  # [N m] torque a front wheel dumps to when it engages (0: its T_bmin)
+    ENGAGE_REAR = 9  # [N m] the same for a rear wheel
+    N_ROADS = 10
+    ROADS = 11
 
 
 class RF(IntEnum):
@@ -123,7 +125,8 @@ def abs_step(p, s, meas, requested, command, flags):
         elif not engaged and slip >= s_max:
             engaged = True  # dump to the cycle's bottom line and wait for the slip to recover
             q = HOLD_LOW
-            torque = min(req, t_min)
+            floor = p[AP.ENGAGE_FRONT] if front else p[AP.ENGAGE_REAR]
+            torque = min(req, t_min, floor) if floor > 0.0 else min(req, t_min)
         if engaged:
             q, torque = fsm_step(q, torque, slip, req, t_max, t_min, s_min, s_max, rate, h)
             command[i] = torque
@@ -143,9 +146,20 @@ def abs_step(p, s, meas, requested, command, flags):
 
 
 def pack(
-    params: AbsParams, *, select: str, fixed_road: str | None, radius: float, dt: float
+    params: AbsParams,
+    *,
+    select: str,
+    fixed_road: str | None,
+    radius: float,
+    dt: float,
+    engage_low: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The parameter and state arrays of the loop's ABS controller."""
+    """The parameter and state arrays of the loop's ABS controller.
+
+    ``engage_low``: a wheel that engages dumps to the lowest T_bmin of the table
+    (not its own beta's), so a first cycle run with a beta too high for the
+    road does not lock the wheel while the estimator has not caught up.
+    """
     choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
     if select not in choices:
         raise FrabsError(f"unknown beta selection '{select}'")
@@ -158,6 +172,9 @@ def pack(
     p[AP.RELEASE_SPEED] = params.release_speed
     p[AP.RADIUS] = radius
     p[AP.DT] = dt
+    if engage_low:
+        p[AP.ENGAGE_FRONT] = min(r.front.t_min for r in params.roads)
+        p[AP.ENGAGE_REAR] = min(r.rear.t_min for r in params.roads)
     p[AP.N_ROADS] = len(params.roads)
     for j, road in enumerate(params.roads):
         b = AP.ROADS + j * ROAD_FIELDS
@@ -190,8 +207,8 @@ def make_controller(
     """The loop controller for an ABS mode (``None`` for ``off``).
 
     ``mode`` is ``off``, a road name of ``params`` (a standard ABS with that
-    road's fixed beta), ``oracle`` or ``adaptive`` (which needs ``estimator``,
-    see :mod:`frabs.abs.adaptive`).
+    road's fixed beta), ``oracle`` or ``adaptive`` (``estimator``: the road
+    models, directories or loaded; see :mod:`frabs.abs.adaptive`).
     """
     from frabs.abs.params import load
     from frabs.vehicle.hooks import CTRL_ABS
@@ -210,5 +227,9 @@ def make_controller(
         )
     p, s = pack(params, select=select, fixed_road=fixed, radius=vehicle.wheel_radius, dt=dt)
     if mode == "adaptive":
-        raise FrabsError("the adaptive ABS needs trained road models (--models)")
+        if not estimator:
+            raise FrabsError("the adaptive ABS needs trained road models (--models)")
+        from frabs.abs.adaptive import adaptive_controller
+
+        return adaptive_controller(vehicle, estimator, params, dt=dt)
     return Controller(kind=CTRL_ABS, params=p, state=s)

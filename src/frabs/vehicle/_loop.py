@@ -273,6 +273,7 @@ def run(
     driver_due = 0  # steps until the next driver update (now)
     log_due = log_every  # steps until the next log row
     slot = -1  # current slot of the brake delay line
+    log_pending = False  # readings taken for a log row not written yet
     _measure(meas, x, 0.0, bias_v, bias_a, 0.0, 0.0, 0.0, 0.0, theta, mu, sp, rng, noisy)
     k = 0
     while k < n_steps:
@@ -333,6 +334,12 @@ def run(
         requested[2] = brake_pedal * tmax_r
         requested[3] = brake_pedal * tmax_r
         controller_step(kind, ctrl_params, ctrl_state, meas, requested, command, flags)
+        # ---- the log row of this instant, with what the controller just decided
+        if log_pending:
+            log_pending = False
+            if rows < log.shape[0]:
+                _log_row(log[rows], meas, x, w, brake, flags, theta, target)
+                rows += 1
         # ---- brake hydraulics: pure delay then first-order lag
         slot += 1
         if slot >= delay:
@@ -416,14 +423,16 @@ def run(
                 rng,
                 noisy,
             )
-        if log_due <= 0 and rows < log.shape[0]:
+        if log_due <= 0:
             log_due = log_every
-            _log_row(log[rows], meas, x, w, brake, flags, theta, target)
-            rows += 1
+            log_pending = True  # written after the controller has seen these readings
         if stop_at >= 0 and k >= stop_at:
             break
         if k % 1024 == 0:
             summary[Sm.STEPS] = k
+    if log_pending and rows < log.shape[0]:  # the last instant: no controller step after it
+        _log_row(log[rows], meas, x, w, brake, flags, theta, target)
+        rows += 1
     summary[Sm.STEPS] = k
     summary[Sm.MAX_SLIP] = max_slip
     summary[Sm.LOCKED] = locked
