@@ -46,10 +46,9 @@ class AP(IntEnum):
     RELEASE_SPEED = 5
     RADIUS = 6
     DT = 7
-    ENGAGE_FRONT = 8  # [N m] torque a front wheel dumps to when it engages (0: its T_bmin)
-    ENGAGE_REAR = 9  # [N m] the same for a rear wheel
-    N_ROADS = 10
-    ROADS = 11
+    GUARD = 8  # release-rate factor of the FSM's guard (frabs.abs.fsm)
+    N_ROADS = 9
+    ROADS = 10
 
 
 class RF(IntEnum):
@@ -75,7 +74,8 @@ class AS(IntEnum):
     V_REF = 12  # [m/s] estimated vehicle speed
     SELECTED = 13  # index of the beta in use
     V_MEAS = 14  # [m/s] measured speed, low-passed over SPEED_FILTER_TIME
-    N = 15
+    SLIP = 15  # [-] braking slip of each wheel at the last step (4 values)
+    N = 19
 
 
 @nb.njit(cache=True)
@@ -117,6 +117,7 @@ def abs_step(p, s, meas, requested, command, flags):
         rate = p[AP.RATE_FRONT] if front else p[AP.RATE_REAR]
         req = requested[i]
         slip = braking_slip(omegas[i], radius, speed)
+        s[AS.SLIP + i] = slip
         q = int(s[3 * i])
         torque = s[3 * i + 1]
         engaged = s[3 * i + 2] > 0.0
@@ -125,10 +126,11 @@ def abs_step(p, s, meas, requested, command, flags):
         elif not engaged and slip >= s_max:
             engaged = True  # dump to the cycle's bottom line and wait for the slip to recover
             q = HOLD_LOW
-            floor = p[AP.ENGAGE_FRONT] if front else p[AP.ENGAGE_REAR]
-            torque = min(req, t_min, floor) if floor > 0.0 else min(req, t_min)
+            torque = min(req, t_min)
         if engaged:
-            q, torque = fsm_step(q, torque, slip, req, t_max, t_min, s_min, s_max, rate, h)
+            q, torque = fsm_step(
+                q, torque, slip, req, t_max, t_min, s_min, s_max, rate, h, p[AP.GUARD]
+            )
             command[i] = torque
             if front:
                 front_on = 1.0
@@ -152,13 +154,11 @@ def pack(
     fixed_road: str | None,
     radius: float,
     dt: float,
-    engage_low: bool = False,
+    guard: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The parameter and state arrays of the loop's ABS controller.
 
-    ``engage_low``: a wheel that engages dumps to the lowest T_bmin of the table
-    (not its own beta's), so a first cycle run with a beta too high for the
-    road does not lock the wheel while the estimator has not caught up.
+    ``guard``: release-rate factor of the FSM's guard (1 for the paper's logic).
     """
     choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
     if select not in choices:
@@ -172,9 +172,7 @@ def pack(
     p[AP.RELEASE_SPEED] = params.release_speed
     p[AP.RADIUS] = radius
     p[AP.DT] = dt
-    if engage_low:
-        p[AP.ENGAGE_FRONT] = min(r.front.t_min for r in params.roads)
-        p[AP.ENGAGE_REAR] = min(r.rear.t_min for r in params.roads)
+    p[AP.GUARD] = guard
     p[AP.N_ROADS] = len(params.roads)
     for j, road in enumerate(params.roads):
         b = AP.ROADS + j * ROAD_FIELDS

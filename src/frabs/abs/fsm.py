@@ -11,9 +11,13 @@ The state machine drives the brake torque T with a rate u in {+k, 0, -k}:
 Two guards keep the cycle safe whatever beta = {T_bmax, T_bmin, lambda_min,
 lambda_max} is, including a beta changed in the middle of a cycle: a slip
 beyond lambda_max while raising goes to q = 2 at once, and lowering does not
-stop at T_bmin while the slip is still beyond lambda_max (so a T_bmin too high
-for the road keeps lowering instead of locking the wheel; holding low with
-such a slip lowers again). T itself is a state and never jumps: thresholds
+stop at T_bmin while the slip is still beyond lambda_max: below T_bmin it goes
+on at ``guard`` times k (so a T_bmin too high for the road keeps lowering
+instead of holding the wheel locked; holding low with such a slip lowers
+again). The standard ABS uses guard = 1 (the paper's one rate k: a beta much
+too high for the road still locks the wheel for a while, as in the paper's
+Table 4); the adaptive ABS, whose beta may be wrong until the estimator has
+caught up, uses GUARD_RATE_FACTOR. T itself is a state and never jumps: thresholds
 only decide when it stops moving.
 
 The output never exceeds the driver's request: T_out = min(T, T_request), and
@@ -25,10 +29,14 @@ from __future__ import annotations
 import numba as nb
 
 RAISE, HOLD_HIGH, LOWER, HOLD_LOW = 0, 1, 2, 3
+#: The adaptive ABS's guard: below T_bmin with the slip still beyond lambda_max, the torque
+#: falls this many times faster than k (a modulator dumps pressure much faster than it
+#: builds it up). The standard ABS keeps the paper's single rate (factor 1).
+GUARD_RATE_FACTOR = 4.0
 
 
 @nb.njit(cache=True, inline="always")
-def fsm_step(q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h):
+def fsm_step(q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h, guard=1.0):
     """One step of the four-state logic.
 
     Parameters
@@ -68,8 +76,11 @@ def fsm_step(q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h
         if lowered <= t_min and slip < slip_max:
             torque = min(t_min, torque)  # stop at the line (or where it already is, below it)
             q = HOLD_LOW
-        else:  # keeps lowering below T_bmin while the slip is still beyond lambda_max
-            torque = max(lowered, 0.0)
+        elif lowered <= t_min:  # below T_bmin with the slip still beyond lambda_max: the
+            # beta is too high for the road; release fast, as a modulator's dump valve does
+            torque = max(torque - guard * rate * h, 0.0)
+        else:
+            torque = lowered
     else:  # HOLD_LOW
         if slip <= slip_min:
             q = RAISE

@@ -1,6 +1,9 @@
 """The ``frabs`` command line. Each command lives in its own module."""
 
+import frabs.cli.campaign_cmds  # noqa: F401  (registers campaign, tune)
+import frabs.cli.est_cmds  # noqa: F401  (registers estimate)
 import frabs.cli.nn_cmds  # noqa: F401  (registers train, evaluate, grid-search)
+import frabs.cli.repro_cmds  # noqa: F401  (registers reproduce)
 from frabs.cli import abs_cmds, inspect_cmd, sim_cmds  # noqa: F401  (registers commands)
 from frabs.cli._app import app, main
 

@@ -14,10 +14,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from frabs.abs.adaptive import adaptive_step
 from frabs.abs.controller import abs_step
 
 CTRL_NONE = 0  # the brake torque follows the pedal
-CTRL_ABS = 1  # frabs.abs.controller
+CTRL_ABS = 1  # frabs.abs.controller: standard (fixed beta) or oracle ABS
+CTRL_ADAPTIVE = 2  # frabs.abs.adaptive: beta chosen online by the friction estimator
 
 
 @nb.njit(cache=True)
@@ -25,6 +27,9 @@ def controller_step(kind, params, state, meas, requested, command, flags):
     """Fill ``command`` (brake torque per wheel [N m], >= 0) and ``flags``."""
     if kind == CTRL_ABS:
         abs_step(params, state, meas, requested, command, flags)
+        return
+    if kind == CTRL_ADAPTIVE:
+        adaptive_step(params, state, meas, requested, command, flags)
         return
     for i in range(4):
         command[i] = requested[i]

@@ -1,0 +1,211 @@
+"""The friction-aware ABS: beta chosen online by the friction estimator (paper Sec. V-C).
+
+Inside the 1 kHz simulation loop, every Ts (the nets' sampling time, 50 ms)
+the estimator (:func:`frabs.estimation.kernels.estimator_step`) takes the
+readings of that instant — brake pedal, motor torque, speed, slope and
+acceleration, exactly what the telemetry logs — runs the Q MS-NNs and the
+MSPRT, and the ABS switches to the beta of the road class of the selected
+model. Between two estimator steps the four-state logic runs on every 1 ms
+step with the beta in force.
+
+Model i is mapped to the beta of the road of the same name in the ABS
+parameters, or to the road class nearest its friction label.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+
+from frabs.abs.controller import AP, AS, abs_step, pack
+from frabs.abs.fsm import GUARD_RATE_FACTOR, HOLD_HIGH
+from frabs.abs.params import AbsParams
+from frabs.errors import FrabsError
+from frabs.estimation.kernels import estimator_step
+from frabs.estimation.layout import EP, ES, MF, MODEL_FIELDS
+from frabs.vehicle.measurements import Meas
+
+
+class AH(IntEnum):
+    """Header of the adaptive controller's parameter array."""
+
+    ABS_AT = 0  # offset of the ABS parameters
+    ABS_LEN = 1
+    EST_AT = 2  # offset of the estimator's parameters ep
+    EST_LEN = 3
+    STEPS_PER_TS = 4  # loop steps between two estimator steps
+    Q = 5  # number of road models
+    START = 6  # model a hard braking starts from
+    BETA_OF = 7  # Q values: the beta index of each model, then Q values: UP_OF
+
+
+class AV(IntEnum):
+    """Header of the adaptive controller's state (then the ABS state, then es)."""
+
+    COUNT = 0  # loop steps so far
+    HARD = 1  # 1 while a hard braking lasts
+    SPARE = 2  # [s] how long the front wheels have held T_bmax with grip to spare
+    HOLD = 3  # [s] left during which the estimator may not move to a lower friction
+    N = 4
+
+
+#: A brake pedal above this is a hard braking; each one starts from the START model.
+HARD_PEDAL = 0.3
+#: Front wheels held at T_bmax this long [s] without the slip reaching lambda_max (with
+#: the right beta the logic cycles several times a second) show grip the beta does not
+#: use: the ABS steps one road class up (probe).
+SPARE_TIME = 0.4
+#: After a probe the estimator may not step down again for this long [s], so the new
+#: beta's own behaviour, not the old one's, decides.
+PROBE_HOLD = 0.3
+
+
+@nb.njit(cache=True, inline="always")
+def _select(p, s_abs, s_est, model):
+    s_est[ES.SELECTED] = model
+    s_abs[AS.SELECTED] = p[AH.BETA_OF + model]
+
+
+@nb.njit(cache=True)
+def adaptive_step(p, s, meas, requested, command, flags):
+    """One 1 ms step: the estimator every Ts, the ABS with the selected beta every step.
+
+    Two rules on top of the estimator (the MSPRT proposes, the ABS verifies):
+
+    * each hard braking starts from the START model's beta;
+    * probe up: when both front wheels sit at T_bmax for SPARE_TIME (the slip never
+      reaching lambda_max) although the driver asks for more, the road gives more
+      grip than the beta uses (a beta too low caps the deceleration at what its own model predicts,
+      so the estimator alone would never see it): step to the next road class up and
+      keep the estimator from stepping down again for PROBE_HOLD.
+    """
+    q = int(p[AH.Q])
+    pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
+    pe = p[int(p[AH.EST_AT]) : int(p[AH.EST_AT]) + int(p[AH.EST_LEN])]
+    s_abs = s[AV.N : AV.N + AS.N]
+    s_est = s[AV.N + AS.N :]
+    h = pa[AP.DT]
+    count = int(s[AV.COUNT])
+    hard = meas[Meas.BRAKE_PEDAL] > HARD_PEDAL
+    if hard and s[AV.HARD] == 0.0:
+        _select(p, s_abs, s_est, int(p[AH.START]))
+    s[AV.HARD] = 1.0 if hard else 0.0
+    if count > 0 and count % int(p[AH.STEPS_PER_TS]) == 0:
+        before = int(s_est[ES.SELECTED])
+        model = estimator_step(
+            pe,
+            s_est,
+            meas[Meas.BRAKE_PEDAL],
+            meas[Meas.MOTOR_TORQUE],
+            meas[Meas.SPEED],
+            meas[Meas.SLOPE],
+            meas[Meas.ACC],
+        )
+        if (
+            s[AV.HOLD] > 0.0
+            and pe[EP.MODELS + model * MODEL_FIELDS + MF.MU]
+            < pe[EP.MODELS + before * MODEL_FIELDS + MF.MU]
+        ):
+            model = before
+        _select(p, s_abs, s_est, model)
+    s[AV.COUNT] = count + 1
+    s[AV.HOLD] = max(0.0, s[AV.HOLD] - h)
+    abs_step(pa, s_abs, meas, requested, command, flags)
+    # probe up: grip to spare at the front axle (which carries the braking)
+    spare = hard
+    for i in range(2):
+        spare = spare and s_abs[3 * i + 2] > 0.0 and int(s_abs[3 * i]) == HOLD_HIGH
+        spare = spare and requested[i] > s_abs[3 * i + 1] + 1.0
+    s[AV.SPARE] = s[AV.SPARE] + h if spare else 0.0
+    current = int(s_est[ES.SELECTED])
+    up = int(p[AH.BETA_OF + q + current])
+    if s[AV.SPARE] >= SPARE_TIME and up >= 0:
+        _select(p, s_abs, s_est, up)
+        s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
+        s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
+        s[AV.SPARE] = 0.0
+        s[AV.HOLD] = PROBE_HOLD
+    flags[3] = s_est[ES.SELECTED]
+    flags[4] = s_est[ES.MU_HAT]
+
+
+def beta_index(params: AbsParams, road_name: str | None, road_mu: float | None) -> int:
+    """The ABS parameter set for a model labelled ``road_name`` / ``road_mu``."""
+    names = params.names()
+    if road_name in names:
+        return names.index(road_name)
+    if road_mu is None or not math.isfinite(road_mu):
+        raise FrabsError(f"road model '{road_name}' has no friction label to pick its ABS beta")
+    return int(np.argmin([abs(r.mu - road_mu) for r in params.roads]))
+
+
+def start_model(mus, start: str) -> int:
+    """The model a hard braking starts from: ``driest`` or ``second`` (the next one down)."""
+    order = sorted(range(len(mus)), key=lambda j: -mus[j])
+    if start == "driest":
+        return order[0]
+    if start == "second":
+        return order[min(1, len(order) - 1)]
+    raise FrabsError(f"unknown start '{start}' (use driest or second)")
+
+
+def adaptive_controller(
+    vehicle,
+    models,
+    params: AbsParams | None = None,
+    *,
+    dt: float = 1e-3,
+    start: str = "second",
+    **estimator_options,
+):
+    """The adaptive ABS for the loop: Q road models (directories or loaded) and the betas.
+
+    ``estimator_options`` go to :func:`frabs.estimation.pack.pack_estimator`
+    (``method``, ``sigma``, ``window``, ``threshold``, ``initial``).
+    """
+    from frabs.abs.params import load
+    from frabs.estimation.pack import pack_estimator
+    from frabs.msnn import load_model
+    from frabs.vehicle.hooks import CTRL_ADAPTIVE
+    from frabs.vehicle.simulator import Controller
+
+    if not models or len(models) < 2:
+        raise FrabsError("the adaptive ABS needs at least two trained road models (--models)")
+    params = params or load()
+    loaded = [m if hasattr(m, "config") else load_model(Path(m)) for m in models]
+    ts = loaded[0].config.Ts
+    steps = round(ts / dt)
+    if steps < 1 or abs(steps * dt - ts) > 1e-9:
+        raise FrabsError(f"the models' Ts = {ts:g} s is not a whole number of {dt:g} s loop steps")
+    ep, es = pack_estimator(loaded, **estimator_options)
+    pa, sa = pack(
+        params,
+        select="adaptive",
+        fixed_road=None,
+        radius=vehicle.wheel_radius,
+        dt=dt,
+        guard=GUARD_RATE_FACTOR,
+    )
+    betas = [beta_index(params, m.config.road_name, m.config.road_mu) for m in loaded]
+    mus = [m.config.road_mu for m in loaded]
+    up_of = []
+    for mu in mus:  # the model of the next higher friction (-1: the driest already)
+        higher = [j for j, other in enumerate(mus) if other > mu]
+        up_of.append(min(higher, key=lambda j: mus[j]) if higher else -1)
+    header = np.zeros(AH.BETA_OF + 2 * len(loaded))
+    header[AH.ABS_AT] = len(header)
+    header[AH.ABS_LEN] = len(pa)
+    header[AH.EST_AT] = len(header) + len(pa)
+    header[AH.EST_LEN] = len(ep)
+    header[AH.STEPS_PER_TS] = steps
+    header[AH.Q] = len(loaded)
+    header[AH.START] = start_model(mus, start)
+    header[AH.BETA_OF : AH.BETA_OF + len(loaded)] = betas
+    header[AH.BETA_OF + len(loaded) :] = up_of
+    sa[AS.SELECTED] = betas[int(es[ES.SELECTED])]  # the estimator's initial choice
+    state = np.concatenate([np.zeros(AV.N), sa, es])
+    return Controller(kind=CTRL_ADAPTIVE, params=np.concatenate([header, pa, ep]), state=state)

@@ -1,0 +1,79 @@
+"""Fig. 8a of the paper for a frabs estimate: friction, predictions, WTA vs MSPRT selection."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from frabs.estimation.batch import EstimateResult
+
+
+def selection_figure(
+    wta: EstimateResult,
+    msprt: EstimateResult,
+    *,
+    mu_true: np.ndarray | None = None,
+    title: str = "",
+    path: str | Path | None = None,
+):
+    """Three panels like Fig. 8a: true friction and ``mu_hat``; measured ``a_x`` and the
+    ``Q`` predictions; the selected index of WTA (red) and MSPRT (black).
+
+    Parameters
+    ----------
+    wta, msprt : EstimateResult
+        Two estimates of the same log (the predictions are the same).
+    mu_true : ndarray, optional
+        Ground-truth friction per sample [-] (default: the logs' ``mu`` if any).
+    title : str
+        Figure title.
+    path : str or Path, optional
+        Save as PNG there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from frabs.plots import ROAD_COLOURS, _pyplot, save
+
+    plt = _pyplot()
+    t = msprt.time
+    mu_true = msprt.extra.get("mu") if mu_true is None else mu_true
+    fig, (ax_mu, ax_a, ax_i) = plt.subplots(
+        3, 1, figsize=(11, 7.5), sharex=True, gridspec_kw={"height_ratios": [1, 1.6, 1]}
+    )
+    if mu_true is not None:
+        ax_mu.plot(t, mu_true, color="k", lw=2.2, label="true friction")
+    ax_mu.plot(t, msprt.mu_hat, color="0.45", lw=1.0, label=r"MSPRT $\hat\mu = \sum L_i \mu_i$")
+    for m in msprt.models:
+        ax_mu.axhline(m.mu, ls="--", lw=1.0, color=ROAD_COLOURS.get(m.road, "0.6"), label=m.label)
+    ax_mu.set_ylabel("friction [-]")
+    ax_mu.set_ylim(0.0, 1.15)
+    ax_mu.legend(ncol=6, fontsize=8, loc="lower left")
+    ax_a.plot(t, msprt.acc, color="k", lw=1.0, label="measured $a_x$")
+    for i, m in enumerate(msprt.models):
+        ax_a.plot(
+            t,
+            msprt.predictions[:, i],
+            lw=1.2,
+            color=ROAD_COLOURS.get(m.road),
+            label=f"{i}: {m.label} net",
+        )
+    ax_a.set_ylabel("$a_x$ [m/s$^2$]")
+    ax_a.legend(ncol=5, fontsize=8, loc="lower left")
+    ax_i.plot(t, wta.selected, ":", color="red", lw=0.8, label=f"WTA ({wta.switches} switches)")
+    ax_i.plot(t, msprt.selected, color="k", lw=2.0, label=f"MSPRT ({msprt.switches} switches)")
+    ax_i.set_yticks(range(len(msprt.models)), [m.label for m in msprt.models])
+    ax_i.invert_yaxis()
+    ax_i.set_ylabel("selected model")
+    ax_i.set_xlabel("time [s]")
+    ax_i.legend(fontsize=8, loc="lower right")
+    for ax in (ax_mu, ax_a, ax_i):
+        ax.grid(alpha=0.3)
+    if title:
+        ax_mu.set_title(title)
+    fig.tight_layout()
+    if path is not None:
+        save(fig, path)
+    return fig
