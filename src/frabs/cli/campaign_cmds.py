@@ -1,0 +1,235 @@
+"""``frabs campaign`` and ``frabs tune``: Monte Carlo campaigns and tuning on them.
+
+The experiment code (and dask) is imported inside the commands, so
+``frabs --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from frabs.cli._app import JSON_OPTION, app, emit
+from frabs.errors import FrabsError
+
+_MODELS_HELP = "Trained road models for the adaptive mode, driest first: --models DRY WET SNOW ICE."
+
+
+def _models(models: list[Path] | None) -> list[Path] | None:
+    if not models:
+        return None
+    if len(models) != 4:
+        raise FrabsError(f"--models takes the four road models DRY WET SNOW ICE, got {len(models)}")
+    for path in models:
+        if not path.exists():
+            raise FrabsError(f"--models {path}: no such model directory")
+    return list(models)
+
+
+def _estimator(path: Path | None) -> dict[str, Any] | None:
+    if path is None:
+        return None
+    from frabs.experiments import estimator_params
+
+    return estimator_params.load(path)
+
+
+def _print_table(rows: list[list[str]], title: str) -> None:
+    from rich.console import Console
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text(title))
+    for name in rows[0]:
+        table.add_column(Text(name), justify="right")
+    for row in rows[1:]:
+        table.add_row(*(Text(cell) for cell in row))
+    Console().print(table)
+
+
+@app.command()
+def campaign(
+    spec: str = typer.Option(..., "--spec", help="Campaign spec: smoke, standard or a file."),
+    out: Path = typer.Option(..., "--out", help="Result file (.parquet), one row per stop."),
+    scenarios: int = typer.Option(None, "--scenarios", help="Run the first N scenarios."),
+    modes: str = typer.Option(
+        None, "--modes", help="ABS modes, e.g. dry,wet,snow,ice,adaptive,oracle (default: spec)."
+    ),
+    models: list[Path] = typer.Option(None, "--models", help=_MODELS_HELP),
+    abs_params: Path = typer.Option(None, "--abs-params", help="ABS parameter file."),
+    estimator_params: Path = typer.Option(
+        None, "--estimator-params", help="MSPRT parameter file (frabs tune --target msprt)."
+    ),
+    scheduler: str = typer.Option(
+        None, "--scheduler", help="Dask scheduler tcp://HOST:PORT (default: local processes)."
+    ),
+    workers: int = typer.Option(None, "--workers", help="Local worker processes (default: cores)."),
+    threads: int = typer.Option(1, "--threads", help="Threads per worker over the ABS modes."),
+    resume: bool = typer.Option(False, "--resume", help="Continue a killed run of this campaign."),
+    figure: Path = typer.Option(None, "--figure", help="Also draw the distance distributions."),
+    chunk_rows: int = typer.Option(120, "--chunk-rows", hidden=True, help="Rows per chunk file."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Run every sampled stop of a campaign under every ABS mode."""
+    from frabs.experiments import spec as spec_module
+    from frabs.experiments.campaign import run_campaign
+    from frabs.experiments.summary import table
+
+    if figure is not None and figure.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise FrabsError(f"--figure {figure}: use a .png, .pdf or .svg file")
+    if chunk_rows < 1:
+        raise FrabsError(f"--chunk-rows must be at least 1, got {chunk_rows}")
+    chosen = spec_module.load(spec).with_scenarios(scenarios)
+    if modes is not None:
+        chosen = chosen.with_modes(spec_module.parse_modes(modes))
+    result = run_campaign(
+        chosen,
+        out,
+        abs_params=abs_params,
+        models=_models(models),
+        estimator=_estimator(estimator_params),
+        scheduler=scheduler,
+        workers=workers,
+        threads=threads,
+        resume=resume,
+        chunk_rows=chunk_rows,
+    )
+    if figure is not None:
+        from frabs.experiments.campaign_plots import distance_figure
+
+        distance_figure(result.frame, figure, list(chosen.modes), title=f"campaign {chosen.name}")
+    payload = {
+        "spec": chosen.name,
+        "out": str(result.out),
+        "scenarios": result.scenarios,
+        "modes": list(chosen.modes),
+        "rows": result.rows,
+        "ran": result.ran,
+        "wall_s": result.wall_s,
+        "stops_per_s": result.ran / result.wall_s if result.wall_s > 0 else None,
+        "summary": result.summary["modes"],
+        "must_show_4": result.summary.get("must_show_4"),
+        "figure": str(figure) if figure is not None else None,
+    }
+
+    def show() -> None:
+        _print_table(
+            table(result.summary),
+            f"campaign {chosen.name}: {result.scenarios} stops x {len(chosen.modes)} modes "
+            f"in {result.wall_s:.1f} s -> {result.out}",
+        )
+        check = result.summary.get("must_show_4")
+        if check:
+            typer.echo(
+                f"adaptive: locks {check['locks']}, within 5 % of the best fixed-beta ABS in "
+                f"{100 * check['within_5pct_share']:.1f} % of stops, ahead of every fixed-beta "
+                f"ABS on average: {'yes' if check['ahead_of_every_fixed_on_average'] else 'no'}"
+            )
+
+    emit(payload, as_json=json_out, summary=show)
+
+
+@app.command()
+def tune(
+    target: str = typer.Option(..., "--target", help="abs (beta per road) or msprt."),
+    spec: str = typer.Option(..., "--spec", help="Campaign spec: smoke, standard or a file."),
+    out: Path = typer.Option(..., "--out", help="Tuned parameter file to write (.json)."),
+    scenarios: int = typer.Option(
+        None, "--scenarios", help="Training stops (abs: per road; default: the spec's [tune])."
+    ),
+    validation_scenarios: int = typer.Option(
+        None, "--validation-scenarios", help="Stops of the validation campaign."
+    ),
+    models: list[Path] = typer.Option(None, "--models", help=_MODELS_HELP + " (msprt)"),
+    abs_params: Path = typer.Option(None, "--abs-params", help="Base ABS parameter file."),
+    scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler tcp://HOST:PORT."),
+    workers: int = typer.Option(None, "--workers", help="Local worker processes (default: cores)."),
+    threads: int = typer.Option(1, "--threads", help="Threads per worker."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Grid-search beta per road or the MSPRT options on a training campaign, validate."""
+    from frabs.experiments import spec as spec_module
+    from frabs.experiments import tune as tune_module
+
+    if target not in tune_module.TARGETS:
+        raise FrabsError(f"--target {target!r}: use abs or msprt")
+    for name, value in (
+        ("--scenarios", scenarios),
+        ("--validation-scenarios", validation_scenarios),
+    ):
+        if value is not None and value < 1:
+            raise FrabsError(f"{name} must be at least 1, got {value}")
+    chosen = spec_module.load(spec)
+    run = {"scheduler": scheduler, "workers": workers, "threads": threads}
+    if target == "abs":
+        if models:
+            raise FrabsError("--models is for --target msprt")
+        report = tune_module.tune_abs(
+            chosen,
+            out,
+            abs_params=abs_params,
+            scenarios_per_road=scenarios,
+            validation_scenarios=validation_scenarios,
+            **run,
+        )
+    else:
+        picked = _models(models)
+        if picked is None:
+            raise FrabsError(
+                "--target msprt needs the trained road models: --models DRY WET SNOW ICE"
+            )
+        report = tune_module.tune_msprt(
+            chosen,
+            out,
+            models=picked,
+            abs_params=abs_params,
+            scenarios=scenarios,
+            validation_scenarios=validation_scenarios,
+            **run,
+        )
+
+    def show() -> None:
+        val = report["validation"]
+        if target == "abs":
+            rows = [["road", "default [m]", "tuned [m]", "gain [m]", "locks d/t"]]
+            for road, r in val["per_road"].items():
+                rows.append(
+                    [
+                        road,
+                        f"{r['default']['mean_distance_m']:.2f}",
+                        f"{r['tuned']['mean_distance_m']:.2f}",
+                        f"{r['gain_m']:+.2f}",
+                        f"{r['default']['locks']}/{r['tuned']['locks']}",
+                    ]
+                )
+            for mode, d in val["campaign"]["default"].items():
+                t = val["campaign"]["tuned"][mode]
+                rows.append(
+                    [
+                        f"{mode} (mixed)",
+                        f"{d['mean_distance_m']:.2f}",
+                        f"{t['mean_distance_m']:.2f}",
+                        f"{d['mean_distance_m'] - t['mean_distance_m']:+.2f}",
+                        f"{d['locks']}/{t['locks']}",
+                    ]
+                )
+        else:
+            d, t = val["default"], val["tuned"]
+            rows = [
+                ["adaptive", "mean [m]", "locks", "<=5% of best fixed"],
+                *(
+                    [
+                        name,
+                        f"{v['mean_distance_m']:.2f}",
+                        str(v["locks"]),
+                        f"{100 * (v['within_5pct_of_best_fixed'] or 0):.1f} %",
+                    ]
+                    for name, v in (("default", d), ("tuned", t))
+                ),
+            ]
+        _print_table(rows, f"tune {target}: validation (seed {val['seed']}) -> {report['out']}")
+        typer.echo(f"tuned beats the defaults: {'yes' if report['beats_default'] else 'no'}")
+
+    emit(report, as_json=json_out, summary=show)

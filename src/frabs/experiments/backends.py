@@ -1,0 +1,133 @@
+"""Where campaign tasks run: in this process, in local worker processes, or on Dask.
+
+Every backend takes the same tasks and the same controllers and yields each
+task's rows as it finishes (in completion order; the caller sorts). Results
+never depend on the backend: a task's rows depend only on its data.
+
+- :func:`run_serial`: one after another in this process.
+- :func:`run_local`: ``workers`` processes on this machine (no server), each
+  loading the compiled loop once; a task's modes can run on ``threads``
+  threads inside a worker.
+- :func:`run_dask`: an existing ``dask.distributed`` cluster at a scheduler
+  address (``tcp://HOST:PORT``); the controllers are scattered to every
+  worker once. The workers need frabs installed, not the models or files.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import time
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from frabs.errors import DependencyNotInstalled, FrabsError
+from frabs.experiments import runner
+
+Rows = list[dict[str, Any]]
+
+_WORKER: dict[str, Any] = {}
+
+
+def run_serial(tasks: list[dict], controllers: dict, *, threads: int = 1) -> Iterator[Rows]:
+    """Run the tasks one after another in this process."""
+    runner.warm_up()
+    for task in tasks:
+        yield runner.run_task(task, controllers, threads)
+
+
+def _init_worker(controllers: dict, threads: int, parent: int) -> None:
+    _WORKER["controllers"] = controllers
+    _WORKER["threads"] = threads
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    runner.warm_up()
+
+
+def _watch_parent(parent: int) -> None:
+    """End this worker when the campaign process is gone (killed: nobody shuts us down)."""
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _local_task(task: dict) -> Rows:
+    return runner.run_task(task, _WORKER["controllers"], _WORKER["threads"])
+
+
+def run_local(
+    tasks: list[dict], controllers: dict, *, workers: int, threads: int = 1
+) -> Iterator[Rows]:
+    """Run the tasks on ``workers`` local processes (spawned: no state is inherited)."""
+    if workers < 1:
+        raise FrabsError(f"--workers must be at least 1, got {workers}")
+    runner.warm_up()  # compile here once (on a cold cache); the workers then load it
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=_init_worker,
+        initargs=(controllers, threads, os.getpid()),
+    )
+    try:
+        # keep a bounded number of tasks in flight: memory stays flat on long campaigns
+        pending = iter(tasks)
+        running = set()
+        for task in pending:
+            running.add(pool.submit(_local_task, task))
+            if len(running) >= 4 * workers:
+                break
+        while running:
+            finished, running = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                yield future.result()
+                task = next(pending, None)
+                if task is not None:
+                    running.add(pool.submit(_local_task, task))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _dask_task(task: dict, controllers: dict, threads: int) -> Rows:
+    runner.warm_up()
+    return runner.run_task(task, controllers, threads)
+
+
+def check_address(address: str) -> None:
+    """A one-line error unless ``address`` looks like ``tcp://HOST:PORT``."""
+    scheme, _, rest = address.partition("://")
+    host, _, port = rest.rpartition(":")
+    if scheme not in ("tcp", "tls", "ucx") or not host or not port.isdigit():
+        raise FrabsError(f"--scheduler {address!r}: expected tcp://HOST:PORT")
+
+
+def connect(address: str):
+    """A ``dask.distributed`` client of the scheduler at ``address`` (one-line errors)."""
+    check_address(address)
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise DependencyNotInstalled("dask[distributed]", "--scheduler") from None
+    try:
+        return Client(address, timeout="10s", set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FrabsError(f"--scheduler {address}: cannot connect ({first})") from None
+
+
+def run_dask(tasks: list[dict], controllers: dict, *, client, threads: int = 1) -> Iterator[Rows]:
+    """Run the tasks on the Dask cluster of ``client`` (:func:`connect`); closes it at the end."""
+    from dask.distributed import as_completed
+
+    try:
+        [shared] = client.scatter([controllers], broadcast=True, hash=False)
+        futures = client.map(
+            _dask_task, tasks, controllers=shared, threads=threads, pure=False, retries=1
+        )
+        for future in as_completed(futures, loop=client.loop):
+            yield future.result()
+            future.release()
+    finally:
+        client.close()

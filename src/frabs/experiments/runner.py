@@ -1,0 +1,222 @@
+"""The worker side of a campaign: run sampled stops under ABS modes, one result row each.
+
+A task is plain data: one sampled scenario (:func:`frabs.experiments.sampler.sample_one`)
+and the ABS modes still to run on it. Controllers are built once by the
+caller (:func:`build_controllers`) and shipped to the workers as arrays, so a
+worker needs neither the ABS parameter file nor the trained road models.
+
+Within a task the modes can run on several threads: the compiled loop
+releases the GIL (``frabs.vehicle._loop.run`` is ``nogil``), so one worker
+process can use several cores (``benchmarks/bench_campaign.py`` measures
+whether it pays).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from frabs.errors import FrabsError
+
+#: Columns of a result row, in order, with their Arrow types (``pyarrow`` names).
+COLUMNS: dict[str, str] = {
+    "scenario_id": "string",
+    "index": "int64",
+    "mode": "string",
+    "seed": "int64",  # sensor-noise seed of the run
+    "kind": "string",  # friction-profile kind
+    "friction": "string",  # one-line description of the road
+    "mu_before": "float64",  # [-] friction scale before a change (mean of both sides)
+    "mu_after": "float64",  # [-] after it
+    "mu_onset": "float64",  # [-] friction scale at the brake onset (mean of both sides)
+    "mu_peak": "float64",  # [-] tire peak friction there (Tire.braking_characteristics)
+    "slope": "float64",  # [rad]
+    "pedal": "float64",  # [-]
+    "v0": "float64",  # [m/s] true speed at brake onset
+    "distance_m": "float64",  # [m] total braking distance (sum over events)
+    "event_distances_m": "list<float64>",  # [m] per braking event
+    "events": "int64",
+    "stopped": "bool",  # the last event ended at standstill
+    "max_slip": "float64",  # [-] largest braking slip above 15 km/h
+    "wheel_lock": "bool",  # a braking slip passed 0.95 above 15 km/h
+    "eps": "float64",  # [-] adhesion utilisation z / mu_peak, z = v0^2 / (2 g d) [g]
+    "switches": "int64",  # changes of the ABS parameter set in use (adaptive, oracle)
+    "max_lateral_m": "float64",  # [m] largest |y| (split-mu stops drift: no steering driver)
+    "max_yaw_rate": "float64",  # [rad/s]
+    "sim_s": "float64",  # [s] simulated time
+    "wall_s": "float64",  # [s] wall time of the run (not reproducible)
+}
+#: Columns that differ between two runs of the same campaign.
+NONDETERMINISTIC = ("wall_s",)
+
+
+def build_controllers(
+    modes: Sequence[str],
+    *,
+    abs_params: Path | None = None,
+    models: Sequence[Path] | None = None,
+    estimator: dict[str, Any] | None = None,
+    dt: float = 1e-3,
+) -> dict[str, Any]:
+    """The loop controller of each ABS mode (``None`` for ``off``).
+
+    Parameters
+    ----------
+    modes
+        ABS modes (``off``, a road of the parameter file, ``oracle``, ``adaptive``).
+    abs_params
+        ABS parameter file (``frabs.abs.params``; default: the shipped table).
+    models
+        Trained road models for ``adaptive``, driest first (dry, wet, snow, ice).
+    estimator
+        Estimator options for ``adaptive`` (``sigma``, ``window``, ``threshold``).
+    dt
+        Loop step [s].
+    """
+    from frabs.abs import params as abs_params_module
+    from frabs.abs.controller import make_controller
+    from frabs.vehicle.params import VehicleParams
+
+    car = VehicleParams()
+    params = abs_params_module.load(abs_params) if abs_params is not None else None
+    if models and "adaptive" not in modes:
+        raise FrabsError("--models is for the adaptive mode (add it to --modes)")
+    if estimator and "adaptive" not in modes:
+        raise FrabsError("estimator parameters are for the adaptive mode (add it to --modes)")
+    out: dict[str, Any] = {}
+    for mode in modes:
+        if mode == "adaptive":
+            out[mode] = adaptive(car, models, params, estimator or {})
+        else:
+            out[mode] = make_controller(mode, car, params, dt=dt)
+    return out
+
+
+def adaptive(car, models: Sequence[Path] | None, params, estimator: dict[str, Any]):
+    """The adaptive ABS controller (beta chosen online by the estimator over ``models``)."""
+    if not models:
+        raise FrabsError(
+            "mode 'adaptive' needs the trained road models: --models DRY WET SNOW ICE "
+            "(or leave it out: --modes dry,wet,snow,ice,oracle)"
+        )
+    for path in models:
+        if not Path(path).exists():
+            raise FrabsError(f"--models {path}: no such model directory")
+    try:
+        from frabs.abs.adaptive import adaptive_controller
+    except ImportError as exc:
+        raise FrabsError(
+            f"the adaptive ABS is not available in this installation ({exc})"
+        ) from None
+    try:
+        return adaptive_controller(car, [Path(p) for p in models], params, **estimator)
+    except TypeError as exc:  # an estimator option the controller does not take
+        raise FrabsError(f"adaptive ABS: {exc}") from None
+
+
+@lru_cache(maxsize=4096)
+def peak_friction(mu: float) -> float:
+    """Tire peak friction coefficient [-] on a road of friction scale ``mu`` at nominal load."""
+    from frabs.vehicle.tire import Tire
+
+    return Tire().braking_characteristics(mu)["mu_peak"]
+
+
+def _switches(beta: np.ndarray) -> int:
+    valid = beta[beta >= 0]
+    return int(np.count_nonzero(np.diff(valid))) if valid.size > 1 else 0
+
+
+def run_one(item: dict[str, Any], scenario, mode: str, controller) -> dict[str, Any]:
+    """Simulate one sampled scenario under one ABS mode; returns its result row."""
+    from frabs.vehicle.params import G
+    from frabs.vehicle.simulator import simulate
+
+    start = time.perf_counter()
+    result = simulate(scenario, controller=controller, seed=int(item["seed"]))
+    wall = time.perf_counter() - start
+    events = result.events
+    tel = result.telemetry
+    row: dict[str, Any] = {
+        "scenario_id": item["id"],
+        "index": int(item["index"]),
+        "mode": mode,
+        "seed": int(item["seed"]),
+        "kind": item["kind"],
+        "friction": item["friction"],
+        "mu_before": float(item["mu_before"]),
+        "mu_after": float(item["mu_after"]),
+        "slope": float(item["slope"]),
+        "pedal": float(item["pedal"]),
+        "event_distances_m": [float(e.distance_m) for e in events],
+        "events": len(events),
+        "max_slip": float(result.max_slip),
+        "wheel_lock": bool(result.wheel_lock),
+        "switches": _switches(tel["abs_beta"].to_numpy()),
+        "max_lateral_m": float(np.abs(tel["y"].to_numpy()).max()) if len(tel) else 0.0,
+        "max_yaw_rate": float(np.abs(tel["yaw_rate"].to_numpy()).max()) if len(tel) else 0.0,
+        "sim_s": float(result.duration_s),
+        "wall_s": wall,
+    }
+    if events:
+        first = events[0]
+        left, right = scenario.friction_at(first.start_x)
+        mu_peak = 0.5 * (peak_friction(round(left, 12)) + peak_friction(round(right, 12)))
+        distance = float(sum(e.distance_m for e in events))
+        z = first.v0**2 / (2.0 * G * first.distance_m) if first.distance_m > 0 else math.nan
+        row.update(
+            mu_onset=0.5 * (left + right),
+            mu_peak=mu_peak,
+            v0=float(first.v0),
+            distance_m=distance,
+            stopped=bool(events[-1].stopped),
+            eps=z / mu_peak,
+        )
+    else:  # no braking event (cannot happen with the sampler's pedals; kept explicit)
+        row.update(
+            mu_onset=math.nan,
+            mu_peak=math.nan,
+            v0=math.nan,
+            distance_m=math.nan,
+            stopped=False,
+            eps=math.nan,
+        )
+    return {name: row[name] for name in COLUMNS}
+
+
+def run_task(
+    task: dict[str, Any], controllers: dict[str, Any], threads: int = 1
+) -> list[dict[str, Any]]:
+    """Run one task (a sampled scenario and its pending modes); returns its rows in mode order.
+
+    ``threads`` > 1 runs the modes concurrently (the compiled loop releases the GIL).
+    """
+    from frabs.experiments.sampler import resolve
+
+    item = task["item"]
+    scenario = resolve(item)
+    modes = list(task["modes"])
+    missing = [m for m in modes if m not in controllers]
+    if missing:
+        raise FrabsError(f"no controller for ABS mode '{missing[0]}'")
+    if threads <= 1 or len(modes) == 1:
+        return [run_one(item, scenario, m, controllers[m]) for m in modes]
+    with ThreadPoolExecutor(max_workers=min(threads, len(modes))) as pool:
+        return list(pool.map(lambda m: run_one(item, scenario, m, controllers[m]), modes))
+
+
+def warm_up() -> None:
+    """Load (or compile, on a cold cache) the simulation loop and the tire curve here."""
+    from frabs.vehicle.simulator import is_compiled
+    from frabs.vehicle.simulator import warm_up as load_loop
+
+    if not is_compiled():
+        load_loop()
+    peak_friction(1.0)

@@ -1,0 +1,355 @@
+"""Random emergency stops for Monte Carlo campaigns: roads, speeds, pedals, slopes, noise.
+
+A sampled scenario is the cruise-then-brake manoeuvre of ``straight-brake``
+with random numbers: the car holds ``v0`` (PID) for ``cruise_s``, the brake
+pedal ramps from 0 to ``pedal`` over ``pedal_ramp_s`` and stays there until
+standstill. The road is one of these friction profiles:
+
+``constant``
+    one friction value anywhere in the sampler's range (not only the four
+    nominal roads);
+``step-down`` / ``step-up``
+    a sharp change from a high to a low friction (or back) during the stop;
+``ramp``
+    a linear change over a stretch of road during the stop, either way;
+``split``
+    different friction under the left and the right wheels (split-mu).
+
+Friction changes are placed *during the stop*: a car cannot stop shorter than
+``d_min = v0^2 / (2 (g (mu_peak + sin theta) + k_d v0^2 / m))`` (the tire's
+peak friction on the grippier surface, an uphill slope and the drag at ``v0``
+all at once), so a change at a fraction ``change_at`` < 1 of ``d_min`` after
+the brake onset is reached before standstill whatever the ABS does.
+
+Every scenario is drawn from its own generator, seeded by the child
+``SeedSequence(seed, spawn_key=(i,))`` (the ``i``-th of
+``SeedSequence(seed).spawn(n)`` for any ``n > i``): scenario ``i`` does not
+depend on how many scenarios are drawn or on how the work is split. The
+result is plain data (a raw scenario table for :func:`frabs.scenarios.resolve`
+and its description), what a Dask worker receives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from frabs import scenarios
+from frabs.errors import FrabsError
+from frabs.road import MU_MAX, MU_MIN
+
+#: Version of the sampling procedure: bumped whenever the same spec and seed would give
+#: other scenarios (it is part of a campaign's identity, so resuming never mixes them).
+VERSION = 2
+#: Friction-profile kinds the sampler draws, in a fixed order (the draw uses it).
+PROFILE_KINDS = ("constant", "step-down", "step-up", "ramp", "split")
+#: Pedal that starts a braking event [-]: above what the PID driver uses to hold the
+#: speed down a 6 % grade (about 0.1), below the least pedal the sampler draws.
+EVENT_PEDAL = 0.25
+#: Length of road over which a "step" in friction happens [m] (a sharp edge, e.g. from
+#: asphalt onto a wet patch; positions along the road must strictly increase).
+STEP_LENGTH = 0.1
+#: Longest simulated run [s]: far beyond the slowest stop the sampler can make.
+MAX_DURATION = 600.0
+
+_RANGES = {  # key -> (lowest, highest) value a range may take
+    "v0": (1.0, 70.0),  # [m/s]
+    "pedal": (0.3, 1.0),  # [-] (above EVENT_PEDAL: every stop is a braking event)
+    "pedal_ramp_s": (0.01, 5.0),  # [s] (> 0: the ramp is two keyframes of one kind)
+    "cruise_s": (0.2, 60.0),  # [s]
+    "grade": (-math.tan(scenarios.MAX_SLOPE), math.tan(scenarios.MAX_SLOPE)),  # rise/run
+    "mu": (MU_MIN, MU_MAX),  # [-] friction scale
+    "change_at": (0.01, 1.0),  # fraction of d_min after onset
+    "ramp_length": (0.01, 1.0),  # fraction of d_min
+}
+
+
+@dataclass(frozen=True)
+class SamplerSpec:
+    """What the sampler draws from: uniform ranges ``(low, high)`` and profile weights.
+
+    Attributes
+    ----------
+    v0
+        Speed at brake onset [m/s].
+    pedal
+        Brake pedal after the ramp [-].
+    pedal_ramp_s
+        Time the pedal takes from 0 to its value [s].
+    cruise_s
+        Speed hold before the brake onset [s].
+    grade
+        Road grade, rise over run [-] (the slope is ``atan(grade)`` [rad]; positive uphill).
+    mu
+        Friction scale of the road [-] (1 = dry asphalt, 0.25 = ice; ``frabs.road``).
+    mu_gap
+        Least friction difference of a step, ramp or split [-].
+    change_at
+        Where a step or ramp starts, as a fraction of the shortest possible stop ``d_min``.
+    ramp_length
+        Length of a ramp, as a fraction of ``d_min``.
+    sensors
+        Sensor noise on (each scenario has its own noise seed).
+    profiles
+        Relative weight of each profile kind (:data:`PROFILE_KINDS`).
+    """
+
+    v0: tuple[float, float] = (10.0, 40.0)
+    pedal: tuple[float, float] = (0.5, 1.0)
+    pedal_ramp_s: tuple[float, float] = (0.05, 0.5)
+    cruise_s: tuple[float, float] = (1.0, 3.0)
+    grade: tuple[float, float] = (-0.06, 0.06)
+    mu: tuple[float, float] = (0.2, 1.0)
+    mu_gap: float = 0.2
+    change_at: tuple[float, float] = (0.15, 0.6)
+    ramp_length: tuple[float, float] = (0.1, 0.4)
+    sensors: bool = True
+    profiles: dict[str, float] = field(
+        default_factory=lambda: {
+            "constant": 0.3,
+            "step-down": 0.2,
+            "step-up": 0.2,
+            "ramp": 0.2,
+            "split": 0.1,
+        }
+    )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as plain data (lists for ranges)."""
+        out: dict[str, Any] = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+        out["profiles"] = dict(self.profiles)
+        return out
+
+
+def sampler_from_dict(table: Any, where: str = "[sampler]") -> SamplerSpec:
+    """Validate a ``[sampler]`` table; unknown keys and impossible values name the key."""
+    if table is None:
+        return SamplerSpec()
+    if not isinstance(table, dict):
+        raise FrabsError(f"{where}: expected a table")
+    names = {f.name for f in fields(SamplerSpec)}
+    for key in table:
+        if key not in names:
+            raise FrabsError(f"{where}: unknown key '{key}'")
+    values: dict[str, Any] = {}
+    for key, (low, high) in _RANGES.items():
+        if key in table:
+            values[key] = _range(table[key], f"{where}.{key}", low, high)
+    if "mu_gap" in table:
+        values["mu_gap"] = _number(table["mu_gap"], f"{where}.mu_gap", 0.0, MU_MAX - MU_MIN)
+    if "sensors" in table:
+        if not isinstance(table["sensors"], bool):
+            raise FrabsError(f"{where}.sensors: expected true or false")
+        values["sensors"] = table["sensors"]
+    if "profiles" in table:
+        values["profiles"] = _profiles(table["profiles"], f"{where}.profiles")
+    spec = SamplerSpec(**values)
+    changing = [k for k in PROFILE_KINDS[1:] if spec.profiles.get(k, 0.0) > 0.0]
+    if changing and spec.mu[1] - spec.mu[0] < spec.mu_gap:
+        raise FrabsError(
+            f"{where}: mu range {spec.mu[0]:g}..{spec.mu[1]:g} is narrower than mu_gap "
+            f"{spec.mu_gap:g} needed by '{changing[0]}' profiles"
+        )
+    return spec
+
+
+def _number(value: Any, where: str, low: float, high: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise FrabsError(f"{where}: expected a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or not low <= value <= high:
+        raise FrabsError(f"{where}: must be in {low:g}..{high:g}, got {value!r}")
+    return value
+
+
+def _range(value: Any, where: str, low: float, high: float) -> tuple[float, float]:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value, value]
+    if not isinstance(value, list) or len(value) != 2:
+        raise FrabsError(f"{where}: expected [low, high] or one number, got {value!r}")
+    a = _number(value[0], f"{where}[0]", low, high)
+    b = _number(value[1], f"{where}[1]", low, high)
+    if b < a:
+        raise FrabsError(f"{where}: low {a:g} is above high {b:g}")
+    return (a, b)
+
+
+def _profiles(value: Any, where: str) -> dict[str, float]:
+    if not isinstance(value, dict):
+        raise FrabsError(f"{where}: expected a table of weights")
+    out = {}
+    for key, weight in value.items():
+        if key not in PROFILE_KINDS:
+            raise FrabsError(f"{where}: unknown profile '{key}' (use {', '.join(PROFILE_KINDS)})")
+        out[key] = _number(weight, f"{where}.{key}", 0.0, math.inf)
+    if not sum(out.values()) > 0.0:
+        raise FrabsError(f"{where}: at least one profile needs a positive weight")
+    return out
+
+
+def child_seed(seed: int | tuple[int, ...], index: int) -> np.random.SeedSequence:
+    """The seed sequence of scenario ``index``: ``SeedSequence(seed).spawn(n)[index]``.
+
+    ``seed`` is an integer or a tuple of them (entropy; ``frabs tune`` derives
+    separate streams as ``(seed, stream)``).
+    """
+    entropy = list(seed) if isinstance(seed, tuple) else seed
+    return np.random.SeedSequence(entropy, spawn_key=(index,))
+
+
+@lru_cache(maxsize=1)
+def _peak_per_mu() -> float:
+    """Tire peak friction per unit road friction scale at nominal load [-]."""
+    from frabs.vehicle.tire import Tire
+
+    return Tire().braking_characteristics(1.0)["mu_peak"]
+
+
+@lru_cache(maxsize=1)
+def _drag_per_mass() -> float:
+    """Aerodynamic drag coefficient over mass k_d / m [1/m] of the default car."""
+    from frabs.vehicle.params import VehicleParams
+
+    car = VehicleParams()
+    return car.drag_coefficient / car.mass
+
+
+def shortest_stop(v0: float, mu: float, theta: float) -> float:
+    """A lower bound of the stopping distance from ``v0`` [m/s] on friction ``mu`` [-]
+    at slope ``theta`` [rad] (peak tire friction, uphill help and drag at ``v0`` at once) [m]."""
+    from frabs.vehicle.params import G
+
+    decel = G * (_peak_per_mu() * mu + max(math.sin(theta), 0.0)) + _drag_per_mass() * v0 * v0
+    return v0 * v0 / (2.0 * decel)
+
+
+def sample_one(
+    spec: SamplerSpec, seed: int | tuple[int, ...], index: int, *, prefix: str = "s"
+) -> dict[str, Any]:
+    """Scenario ``index`` of the campaign seeded by ``seed``, as plain data.
+
+    Returns
+    -------
+    dict
+        ``id``, ``index``, ``seed`` (sensor-noise seed of the run), ``kind``,
+        ``friction`` (a one-line description), ``mu_before``/``mu_after``
+        (mean of both sides [-]), ``v0`` [m/s], ``pedal`` [-], ``slope`` [rad],
+        ``onset_x`` (predicted brake-onset position [m]), ``change_x`` (road
+        position of the friction change [m], NaN for constant and split) and
+        ``raw`` (the scenario table for :func:`frabs.scenarios.resolve`).
+    """
+    from frabs.vehicle.params import G
+
+    rng = np.random.default_rng(child_seed(seed, index))
+    # every variable is drawn in the same order whatever the kind, so one kind's
+    # weight never shifts the other numbers of a scenario
+    weights = np.array([spec.profiles.get(k, 0.0) for k in PROFILE_KINDS])
+    kind = PROFILE_KINDS[int(rng.choice(len(PROFILE_KINDS), p=weights / weights.sum()))]
+    v0 = float(rng.uniform(*spec.v0))
+    pedal = float(rng.uniform(*spec.pedal))
+    ramp_s = float(rng.uniform(*spec.pedal_ramp_s))
+    cruise_s = float(rng.uniform(*spec.cruise_s))
+    theta = float(math.atan(rng.uniform(*spec.grade)))
+    mu_one = float(rng.uniform(*spec.mu))
+    mu_lo = float(rng.uniform(spec.mu[0], max(spec.mu[0], spec.mu[1] - spec.mu_gap)))
+    mu_hi = float(rng.uniform(min(mu_lo + spec.mu_gap, spec.mu[1]), spec.mu[1]))
+    flip = bool(rng.integers(2))
+    change_frac = float(rng.uniform(*spec.change_at))
+    ramp_frac = float(rng.uniform(*spec.ramp_length))
+    noise_seed = int(rng.integers(0, 2**32))
+
+    onset_t = cruise_s + ramp_s * min(1.0, EVENT_PEDAL / pedal)
+    onset_x = v0 * onset_t  # the PID holds v0 until the pedal passes the event threshold
+    d_min = shortest_stop(v0, mu_hi if kind != "constant" else mu_one, theta)
+    change_x = onset_x + change_frac * d_min
+    if kind == "constant":
+        friction: Any = mu_one
+        before = after = mu_one
+        text = f"constant {mu_one:.3f}"
+        change_x = math.nan
+    elif kind in ("step-down", "step-up"):
+        before, after = (mu_hi, mu_lo) if kind == "step-down" else (mu_lo, mu_hi)
+        friction = [[0.0, before], [change_x, before], [change_x + STEP_LENGTH, after]]
+        text = f"{kind} {before:.3f}->{after:.3f} at onset+{change_x - onset_x:.1f} m"
+    elif kind == "ramp":
+        before, after = (mu_lo, mu_hi) if flip else (mu_hi, mu_lo)
+        length = max(ramp_frac * d_min, STEP_LENGTH)
+        friction = [[0.0, before], [change_x, before], [change_x + length, after]]
+        text = (
+            f"ramp {before:.3f}->{after:.3f} over {length:.1f} m from onset+"
+            f"{change_x - onset_x:.1f} m"
+        )
+    else:  # split
+        left, right = (mu_lo, mu_hi) if flip else (mu_hi, mu_lo)
+        friction = [[0.0, left, right]]
+        before = after = 0.5 * (left + right)
+        text = f"split left {left:.3f} right {right:.3f}"
+        change_x = math.nan
+    # the longest run: a deceleration far below any ABS's (a tenth of the pedal's g, a
+    # quarter of the lowest friction) against a downhill slope; the run ends at standstill
+    mu_low = mu_one if kind == "constant" else mu_lo
+    decel = G * (min(0.1 * pedal, 0.25 * mu_low) - max(-math.sin(theta), 0.0))
+    duration = min(MAX_DURATION, onset_t + ramp_s + v0 / max(decel, 0.02 * G) + 5.0)
+    end_t = cruise_s + ramp_s
+    raw = {
+        "name": f"{prefix}-{index:05d}",
+        "version": 1,
+        "description": f"sampled stop: {text}",
+        "duration_s": round(duration, 3),
+        "log_rate_hz": 20.0,
+        "initial_speed": v0,
+        "abs": "off",
+        "sensors": spec.sensors,
+        "road": {"friction": friction, "slope": theta},
+        "driver": {
+            "program": [
+                {"t": 0.0, "speed": v0},
+                {"t": cruise_s, "speed": v0},
+                {"t": cruise_s, "brake": 0.0},
+                {"t": end_t, "brake": pedal},
+                {"t": max(duration, end_t), "brake": pedal},
+            ]
+        },
+        "stop": {"on_standstill": True, "hold_s": 0.0},
+        "events": {"brake_pedal": EVENT_PEDAL},
+    }
+    return {
+        "id": raw["name"],
+        "index": index,
+        "seed": noise_seed,
+        "kind": kind,
+        "friction": text,
+        "mu_before": before,
+        "mu_after": after,
+        "v0": v0,
+        "pedal": pedal,
+        "pedal_ramp_s": ramp_s,
+        "slope": theta,
+        "onset_x": onset_x,
+        "change_x": change_x,
+        "raw": raw,
+    }
+
+
+def sample(
+    spec: SamplerSpec, seed: int | tuple[int, ...], n: int, *, start: int = 0, prefix: str = "s"
+) -> list[dict[str, Any]]:
+    """Scenarios ``start .. start + n - 1`` (see :func:`sample_one`), each validated."""
+    out = []
+    for index in range(start, start + n):
+        item = sample_one(spec, seed, index, prefix=prefix)
+        scenarios.resolve(item["raw"], item["id"])  # the data must be a valid scenario
+        out.append(item)
+    return out
+
+
+def resolve(item: dict[str, Any]) -> scenarios.Scenario:
+    """The :class:`frabs.scenarios.Scenario` of a sampled item."""
+    return scenarios.resolve(item["raw"], item["id"])

@@ -1,0 +1,163 @@
+"""What a campaign shows: per ABS mode, distances, best share, locks, and the adaptive checks.
+
+Per mode over the scenarios every mode ran:
+
+- braking distance: mean and the 50th, 90th and 95th percentiles [m];
+- ``best_share``: share of scenarios where the mode's distance is the
+  shortest of the modes run (ties count for each);
+- ``locks``: runs with a wheel lock above 15 km/h; ``not_stopped``: runs that
+  did not end at standstill;
+- adhesion utilisation eps = z / mu_peak (mean, 5th percentile);
+- ``switches``: mean number of changes of the ABS parameter set.
+
+For every mode that is not a fixed-beta ABS (``adaptive``, ``oracle``,
+``off``), against the fixed-beta modes present (``dry``, ``wet``, ``snow``,
+``ice``): the share of scenarios within 5 % of the best fixed-beta distance of
+that scenario (and of the best fixed-beta run without a wheel lock, over the
+scenarios that have one), and whether its mean distance is below the mean of
+every fixed-beta mode. ``must_show_4`` collects the issue's three criteria for
+``adaptive``: no lock anywhere, within 5 % of the best fixed-beta ABS in at
+least 95 % of scenarios, ahead of every fixed-beta ABS on average.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from frabs.experiments.spec import FIXED_MODES
+
+#: "Within 5 % of the best fixed-beta ABS" (issue #8, must-show 4).
+TOLERANCE = 0.05
+#: ... in at least this share of the scenarios.
+REQUIRED_SHARE = 0.95
+
+
+def _stats(values: np.ndarray) -> dict[str, float]:
+    if values.size == 0:
+        return {"mean": float("nan"), "p50": float("nan"), "p90": float("nan"), "p95": float("nan")}
+    return {
+        "mean": float(np.mean(values)),
+        "p50": float(np.percentile(values, 50)),
+        "p90": float(np.percentile(values, 90)),
+        "p95": float(np.percentile(values, 95)),
+    }
+
+
+def summarize(frame, modes: list[str] | tuple[str, ...] | None = None) -> dict[str, Any]:
+    """The summary of a result frame (one row per scenario and mode).
+
+    Returns
+    -------
+    dict
+        ``scenarios`` (complete scenarios used), ``modes`` (per mode: ``runs``,
+        ``mean_distance_m``, ``p50_distance_m``, ``p90_distance_m``,
+        ``p95_distance_m``, ``best_share``, ``locks``, ``not_stopped``,
+        ``mean_eps``, ``p5_eps``, ``max_slip``, ``mean_switches`` and, for
+        non-fixed modes, ``within_5pct_of_best_fixed``,
+        ``ahead_of_every_fixed_on_average`` and ``mean_gain_vs_fixed_m``),
+        and ``must_show_4`` when ``adaptive`` and a fixed-beta mode ran.
+    """
+    present = list(dict.fromkeys(frame["mode"])) if len(frame) else []
+    modes = [m for m in (modes or present) if m in present]
+    if not modes:
+        return {"scenarios": 0, "modes": {}}
+    wide = frame.pivot(index="scenario_id", columns="mode", values="distance_m")[modes]
+    wide = wide.dropna()  # complete scenarios only (every mode ran and braked)
+    ids = wide.index
+    dist = wide.to_numpy()
+    best = dist.min(axis=1, keepdims=True)
+    is_best = dist <= best * (1.0 + 1e-12)
+    fixed = [m for m in modes if m in FIXED_MODES]
+    best_fixed = wide[fixed].to_numpy().min(axis=1) if fixed else None
+    if fixed:  # the best fixed-beta ABS that kept every wheel turning (NaN: all locked)
+        locks = frame.pivot(index="scenario_id", columns="mode", values="wheel_lock")
+        locked = locks.loc[ids, fixed].to_numpy(dtype=bool)
+        free = np.where(locked, np.inf, wide[fixed].to_numpy()).min(axis=1)
+        best_free = np.where(np.isfinite(free), free, np.nan)
+    sub = frame[frame["scenario_id"].isin(ids)]
+    out: dict[str, Any] = {}
+    for j, mode in enumerate(modes):
+        rows = sub[sub["mode"] == mode]
+        d = wide[mode].to_numpy()
+        stats = _stats(d)
+        eps = rows["eps"].to_numpy(dtype=float)
+        eps = eps[np.isfinite(eps)]
+        entry: dict[str, Any] = {
+            "runs": int(len(rows)),
+            "mean_distance_m": stats["mean"],
+            "p50_distance_m": stats["p50"],
+            "p90_distance_m": stats["p90"],
+            "p95_distance_m": stats["p95"],
+            "best_share": float(is_best[:, j].mean()) if len(d) else float("nan"),
+            "locks": int(rows["wheel_lock"].sum()),
+            "not_stopped": int((~rows["stopped"].astype(bool)).sum()),
+            "mean_eps": float(eps.mean()) if eps.size else float("nan"),
+            "p5_eps": float(np.percentile(eps, 5)) if eps.size else float("nan"),
+            "max_slip": float(rows["max_slip"].max()) if len(rows) else float("nan"),
+            "mean_switches": float(rows["switches"].mean()) if len(rows) else float("nan"),
+        }
+        if mode not in FIXED_MODES and fixed:
+            ratio = d / best_fixed
+            entry["within_5pct_of_best_fixed"] = float(np.mean(ratio <= 1.0 + TOLERANCE))
+            ratio_free = d / best_free
+            ok = np.isfinite(ratio_free)
+            entry["within_5pct_of_best_lock_free_fixed"] = (
+                float(np.mean(ratio_free[ok] <= 1.0 + TOLERANCE)) if ok.any() else float("nan")
+            )
+            entry["mean_gain_vs_fixed_m"] = {f: float(wide[f].mean() - d.mean()) for f in fixed}
+            entry["ahead_of_every_fixed_on_average"] = bool(
+                all(d.mean() < wide[f].mean() for f in fixed)
+            )
+        out[mode] = entry
+    summary: dict[str, Any] = {"scenarios": int(len(ids)), "modes": out}
+    if "adaptive" in out and fixed:
+        a = out["adaptive"]
+        checks = {
+            "no_lock_anywhere": a["locks"] == 0,
+            "within_5pct_share": a["within_5pct_of_best_fixed"],
+            "within_5pct_in_95pct": a["within_5pct_of_best_fixed"] >= REQUIRED_SHARE,
+            "ahead_of_every_fixed_on_average": a["ahead_of_every_fixed_on_average"],
+            "locks": a["locks"],
+            "fixed_modes": fixed,
+            "scenarios": int(len(ids)),
+        }
+        checks["passed"] = bool(
+            checks["no_lock_anywhere"]
+            and checks["within_5pct_in_95pct"]
+            and checks["ahead_of_every_fixed_on_average"]
+            and len(fixed) == len(FIXED_MODES)
+        )
+        summary["must_show_4"] = checks
+    return summary
+
+
+def table(summary: dict[str, Any]) -> list[list[str]]:
+    """Rows of a readable table of the summary (header first)."""
+    header = [
+        "mode",
+        "mean [m]",
+        "p50 [m]",
+        "p95 [m]",
+        "best",
+        "locks",
+        "eps",
+        "<=5% best fixed",
+    ]
+    rows = [header]
+    for mode, s in summary["modes"].items():
+        within = s.get("within_5pct_of_best_fixed")
+        rows.append(
+            [
+                mode,
+                f"{s['mean_distance_m']:.1f}",
+                f"{s['p50_distance_m']:.1f}",
+                f"{s['p95_distance_m']:.1f}",
+                f"{100 * s['best_share']:.0f} %",
+                str(s["locks"]),
+                f"{s['mean_eps']:.2f}",
+                "" if within is None else f"{100 * within:.0f} %",
+            ]
+        )
+    return rows

@@ -1,0 +1,153 @@
+"""Campaign specs, MSPRT parameter files and the summary numbers (issue #8)."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from frabs.errors import FrabsError
+from frabs.experiments import estimator_params, spec
+from frabs.experiments.summary import summarize
+
+BASE = {"name": "t", "seed": 1, "scenarios": 3, "modes": ["dry", "oracle"]}
+
+
+def test_builtins_smoke_and_standard():
+    assert {"smoke", "standard"} <= set(spec.builtin_names())
+    smoke, standard = spec.load("smoke"), spec.load("standard")
+    assert smoke.scenarios == 20 and standard.scenarios == 1000
+    assert standard.modes == ("dry", "wet", "snow", "ice", "adaptive", "oracle")
+    assert standard.sampler.v0 == (10.0, 40.0) and standard.sampler.pedal == (0.5, 1.0)
+    assert standard.with_scenarios(7).scenarios == 7
+    assert standard.with_scenarios(7).digest() == standard.digest()  # same stops, fewer
+    assert smoke.digest() != standard.digest()
+
+
+def test_yaml_and_toml_files(tmp_path):
+    toml = tmp_path / "c.toml"
+    toml.write_text('name = "t"\nseed = 1\nscenarios = 3\n[sampler]\nv0 = [20.0, 25.0]\n')
+    yaml = tmp_path / "c.yaml"
+    yaml.write_text("name: t\nseed: 1\nscenarios: 3\nsampler:\n  v0: [20.0, 25.0]\n")
+    a, b = spec.load(toml), spec.load(yaml)
+    assert a.sampler == b.sampler and a.sampler.v0 == (20.0, 25.0)
+    assert a.modes == ("dry", "wet", "snow", "ice", "oracle")  # default: no models needed
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"scenarois": 3}, "unknown key 'scenarois'"),
+        ({"sampler": {"vmax": 3}}, "[sampler]: unknown key 'vmax'"),
+        ({"modes": ["dry", "tarmac"]}, "unknown ABS mode 'tarmac'"),
+        ({"modes": ["dry", "dry"]}, "listed twice"),
+        ({"modes": []}, "non-empty list"),
+        ({"scenarios": 0}, "scenarios: must be >= 1"),
+        ({"seed": -1}, "seed: must be >= 0"),
+        ({"seed": 1.5}, "seed: expected a whole number"),
+        ({"tune": {"abs": {"e": [1.0]}}}, "[tune].abs: unknown key 'e'"),
+        ({"tune": {"msprt": {"threshold": [1.5]}}}, "likelihood threshold is below 1"),
+        ({"tune": {"msprt": {"window": [2.5]}}}, "window[0]: expected a whole number"),
+        ({"tune": {"validation": 3}}, "[tune]: unknown key 'validation'"),
+    ],
+)
+def test_spec_errors_name_the_key(change, message):
+    with pytest.raises(FrabsError) as err:
+        spec.from_dict({**BASE, **change}, "my.toml")
+    assert message in str(err.value) and str(err.value).startswith("my.toml")
+    assert "\n" not in str(err.value)
+
+
+def test_missing_key_unknown_name_and_bad_files(tmp_path):
+    with pytest.raises(FrabsError, match="missing key 'seed'"):
+        spec.from_dict({"name": "t", "scenarios": 3})
+    with pytest.raises(FrabsError, match="unknown campaign spec 'huge'"):
+        spec.load("huge")
+    with pytest.raises(FrabsError, match="no such campaign spec file"):
+        spec.load(tmp_path / "none.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = \n")
+    with pytest.raises(FrabsError, match="cannot parse campaign spec"):
+        spec.load(bad)
+    with pytest.raises(FrabsError, match="--modes"):
+        spec.parse_modes("dry,,wet")
+    with pytest.raises(FrabsError, match="--scenarios must be a positive"):
+        spec.load("smoke").with_scenarios(0)
+
+
+def test_estimator_parameter_file_round_trip_and_errors(tmp_path):
+    path = estimator_params.save({"sigma": 0.2, "window": 8, "threshold": 0.3}, tmp_path / "m.json")
+    assert estimator_params.load(path) == {"sigma": 0.2, "window": 8, "threshold": 0.3}
+    with pytest.raises(FrabsError, match="unknown key 'gain'"):
+        estimator_params.check({"gain": 1.0})
+    with pytest.raises(FrabsError, match="threshold: must be in"):
+        estimator_params.check({"threshold": 1.0})
+    with pytest.raises(FrabsError, match="window: expected a whole number"):
+        estimator_params.check({"window": 0})
+    other = tmp_path / "o.json"
+    other.write_text('{"format": "frabs-abs", "version": 1}')
+    with pytest.raises(FrabsError, match="not a frabs MSPRT parameter file"):
+        estimator_params.load(other)
+
+
+def _frame(distances: dict[str, list[float]], locks: dict[str, list[bool]] | None = None):
+    rows = []
+    for mode, values in distances.items():
+        for i, d in enumerate(values):
+            rows.append(
+                {
+                    "scenario_id": f"s{i}",
+                    "index": i,
+                    "mode": mode,
+                    "distance_m": d,
+                    "wheel_lock": (locks or {}).get(mode, [False] * len(values))[i],
+                    "stopped": True,
+                    "eps": 0.9,
+                    "max_slip": 0.2,
+                    "switches": 1 if mode == "adaptive" else 0,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_summary_numbers():
+    frame = _frame(
+        {
+            "dry": [10.0, 40.0, 100.0, 40.0],
+            "wet": [12.0, 45.0, 90.0, 41.0],
+            "snow": [15.0, 48.0, 80.0, 44.0],
+            "ice": [30.0, 70.0, 85.0, 60.0],
+            "adaptive": [10.4, 44.0, 83.0, 42.5],
+        },
+        locks={"dry": [False, True, True, False]},
+    )
+    s = summarize(frame, ["dry", "wet", "snow", "ice", "adaptive"])
+    assert s["scenarios"] == 4
+    dry = s["modes"]["dry"]
+    assert dry["mean_distance_m"] == pytest.approx(47.5)
+    assert dry["p50_distance_m"] == pytest.approx(40.0)
+    assert dry["locks"] == 2 and dry["best_share"] == pytest.approx(0.75)  # s0, s1, s3
+    a = s["modes"]["adaptive"]
+    assert a["best_share"] == 0.0
+    # best fixed per scenario: 10, 40 (dry, locked), 80, 40 -> ratios 1.04, 1.1, 1.0375, 1.0625
+    assert a["within_5pct_of_best_fixed"] == pytest.approx(0.5)
+    # best lock-free fixed: 10, 45 (wet), 80, 40 -> 1.04, 0.978, 1.0375, 1.0625
+    assert a["within_5pct_of_best_lock_free_fixed"] == pytest.approx(0.75)
+    assert a["ahead_of_every_fixed_on_average"]  # 44.975 < 46.75 (snow), 47 (wet), ...
+    assert a["mean_gain_vs_fixed_m"]["wet"] == pytest.approx(47.0 - 44.975)
+    check = s["must_show_4"]
+    assert check["no_lock_anywhere"] and not check["within_5pct_in_95pct"]
+    assert not check["passed"]
+    assert check["within_5pct_share"] == pytest.approx(0.5)
+    passing = frame.copy()
+    passing.loc[passing["mode"] == "adaptive", "distance_m"] = [10.0, 40.0, 80.0, 40.0]
+    assert summarize(passing)["must_show_4"]["passed"]
+
+
+def test_summary_without_fixed_modes_or_rows():
+    s = summarize(_frame({"oracle": [1.0, 2.0]}))
+    assert "within_5pct_of_best_fixed" not in s["modes"]["oracle"]
+    assert "must_show_4" not in s
+    assert summarize(_frame({}))["scenarios"] == 0
+    assert math.isclose(s["modes"]["oracle"]["mean_distance_m"], 1.5)
