@@ -146,3 +146,28 @@ def abs_comparison(
     axes[0, 0].legend(fontsize=8, ncol=2)
     fig.tight_layout()
     return fig
+
+
+def predictions(panels: Mapping[str, tuple[pd.DataFrame, Mapping[str, object]]]):
+    """Fig. 11: measured acceleration and each network's prediction on a held-out drive, per
+    road (``panels[road] = (telemetry frame, {arch: predictions})``)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(panels), 1, figsize=(11, 2.6 * len(panels)), squeeze=False)
+    colours = {
+        "msnn": "tab:green",
+        "msnn18": "tab:orange",
+        "gpnn": "tab:blue",
+        "msnn-fl": "tab:purple",
+    }
+    for ax, (road, (tel, preds)) in zip(axes[:, 0], panels.items(), strict=True):
+        frame = tel.frame if hasattr(tel, "frame") else tel
+        ax.plot(frame.time, frame.acc, color="0.6", lw=0.6, label="measured a_x")
+        for arch, values in preds.items():
+            ax.plot(frame.time, values, lw=1.0, color=colours.get(arch), label=arch)
+        ax.set_ylabel(f"{road}\na_x [m/s^2]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(ncol=5, fontsize=8, loc="lower left")
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[0, 0].set_title("Held-out drives: measured and predicted acceleration")
+    fig.tight_layout()
+    return fig

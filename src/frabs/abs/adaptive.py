@@ -22,11 +22,11 @@ import numba as nb
 import numpy as np
 
 from frabs.abs.controller import AP, AS, abs_step, pack
-from frabs.abs.fsm import GUARD_RATE_FACTOR, HOLD_HIGH
+from frabs.abs.fsm import DEEP_SLIP, GUARD_RATE_FACTOR, HOLD_HIGH
 from frabs.abs.params import AbsParams
 from frabs.errors import FrabsError
 from frabs.estimation.kernels import estimator_step
-from frabs.estimation.layout import EP, ES, MF, MODEL_FIELDS
+from frabs.estimation.layout import EP, ES
 from frabs.vehicle.measurements import Meas
 
 
@@ -39,8 +39,10 @@ class AH(IntEnum):
     EST_LEN = 3
     STEPS_PER_TS = 4  # loop steps between two estimator steps
     Q = 5  # number of road models
-    START = 6  # model a hard braking starts from
-    BETA_OF = 7  # Q values: the beta index of each model, then Q values: UP_OF
+    START = 6  # model a hard braking starts from (-1: the estimator's current one)
+    SPARE_TIME = 7  # [s] see SPARE_TIME (0: no probing)
+    PROBE_HOLD = 8  # [s] see PROBE_HOLD
+    BETA_OF = 9  # Q values: the beta index of each model, then Q values: UP_OF
 
 
 class AV(IntEnum):
@@ -49,7 +51,7 @@ class AV(IntEnum):
     COUNT = 0  # loop steps so far
     HARD = 1  # 1 while a hard braking lasts
     SPARE = 2  # [s] how long the front wheels have held T_bmax with grip to spare
-    HOLD = 3  # [s] left during which the estimator may not move to a lower friction
+    HOLD = 3  # [s] left during which the selection settles (the estimator may not move it)
     N = 4
 
 
@@ -58,10 +60,10 @@ HARD_PEDAL = 0.3
 #: Front wheels held at T_bmax this long [s] without the slip reaching lambda_max (with
 #: the right beta the logic cycles several times a second) show grip the beta does not
 #: use: the ABS steps one road class up (probe).
-SPARE_TIME = 0.4
-#: After a probe the estimator may not step down again for this long [s], so the new
-#: beta's own behaviour, not the old one's, decides.
-PROBE_HOLD = 0.3
+SPARE_TIME = 0.3
+#: After any change of beta the selection settles this long [s]: the evidence right
+#: after a change shows the transition, not the new beta's own behaviour.
+PROBE_HOLD = 0.15
 
 
 @nb.njit(cache=True, inline="always")
@@ -91,8 +93,9 @@ def adaptive_step(p, s, meas, requested, command, flags):
     h = pa[AP.DT]
     count = int(s[AV.COUNT])
     hard = meas[Meas.BRAKE_PEDAL] > HARD_PEDAL
-    if hard and s[AV.HARD] == 0.0:
+    if hard and s[AV.HARD] == 0.0 and p[AH.START] >= 0.0:
         _select(p, s_abs, s_est, int(p[AH.START]))
+        s[AV.HOLD] = p[AH.PROBE_HOLD]  # the pedal's rise is a transition too
     s[AV.HARD] = 1.0 if hard else 0.0
     if count > 0 and count % int(p[AH.STEPS_PER_TS]) == 0:
         before = int(s_est[ES.SELECTED])
@@ -105,12 +108,10 @@ def adaptive_step(p, s, meas, requested, command, flags):
             meas[Meas.SLOPE],
             meas[Meas.ACC],
         )
-        if (
-            s[AV.HOLD] > 0.0
-            and pe[EP.MODELS + model * MODEL_FIELDS + MF.MU]
-            < pe[EP.MODELS + before * MODEL_FIELDS + MF.MU]
-        ):
+        if s[AV.HOLD] > 0.0:  # settling after a change: the estimator may not move yet
             model = before
+        elif model != before:
+            s[AV.HOLD] = p[AH.PROBE_HOLD]
         _select(p, s_abs, s_est, model)
     s[AV.COUNT] = count + 1
     s[AV.HOLD] = max(0.0, s[AV.HOLD] - h)
@@ -123,12 +124,12 @@ def adaptive_step(p, s, meas, requested, command, flags):
     s[AV.SPARE] = s[AV.SPARE] + h if spare else 0.0
     current = int(s_est[ES.SELECTED])
     up = int(p[AH.BETA_OF + q + current])
-    if s[AV.SPARE] >= SPARE_TIME and up >= 0:
+    if p[AH.SPARE_TIME] > 0.0 and s[AV.SPARE] >= p[AH.SPARE_TIME] and up >= 0:
         _select(p, s_abs, s_est, up)
         s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
         s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
         s[AV.SPARE] = 0.0
-        s[AV.HOLD] = PROBE_HOLD
+        s[AV.HOLD] = p[AH.PROBE_HOLD]
     flags[3] = s_est[ES.SELECTED]
     flags[4] = s_est[ES.MU_HAT]
 
@@ -144,13 +145,16 @@ def beta_index(params: AbsParams, road_name: str | None, road_mu: float | None) 
 
 
 def start_model(mus, start: str) -> int:
-    """The model a hard braking starts from: ``driest`` or ``second`` (the next one down)."""
+    """The model a hard braking starts from: ``driest``, ``second`` (the next one down) or
+    ``current`` (-1: whatever the estimator holds)."""
     order = sorted(range(len(mus)), key=lambda j: -mus[j])
     if start == "driest":
         return order[0]
     if start == "second":
         return order[min(1, len(order) - 1)]
-    raise FrabsError(f"unknown start '{start}' (use driest or second)")
+    if start == "current":
+        return -1
+    raise FrabsError(f"unknown start '{start}' (use driest, second or current)")
 
 
 def adaptive_controller(
@@ -160,6 +164,10 @@ def adaptive_controller(
     *,
     dt: float = 1e-3,
     start: str = "second",
+    spare_time: float = SPARE_TIME,
+    probe_hold: float = PROBE_HOLD,
+    guard: float = GUARD_RATE_FACTOR,
+    deep: float = DEEP_SLIP,
     **estimator_options,
 ):
     """The adaptive ABS for the loop: Q road models (directories or loaded) and the betas.
@@ -188,7 +196,8 @@ def adaptive_controller(
         fixed_road=None,
         radius=vehicle.wheel_radius,
         dt=dt,
-        guard=GUARD_RATE_FACTOR,
+        guard=guard,
+        deep=deep,
     )
     betas = [beta_index(params, m.config.road_name, m.config.road_mu) for m in loaded]
     mus = [m.config.road_mu for m in loaded]
@@ -204,6 +213,8 @@ def adaptive_controller(
     header[AH.STEPS_PER_TS] = steps
     header[AH.Q] = len(loaded)
     header[AH.START] = start_model(mus, start)
+    header[AH.SPARE_TIME] = spare_time
+    header[AH.PROBE_HOLD] = probe_hold
     header[AH.BETA_OF : AH.BETA_OF + len(loaded)] = betas
     header[AH.BETA_OF + len(loaded) :] = up_of
     sa[AS.SELECTED] = betas[int(es[ES.SELECTED])]  # the estimator's initial choice

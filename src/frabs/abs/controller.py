@@ -46,9 +46,10 @@ class AP(IntEnum):
     RELEASE_SPEED = 5
     RADIUS = 6
     DT = 7
-    GUARD = 8  # release-rate factor of the FSM's guard (frabs.abs.fsm)
-    N_ROADS = 9
-    ROADS = 10
+    GUARD = 8  # release-rate factor of the fast release (frabs.abs.fsm)
+    DEEP = 9  # slip multiple of lambda_max that triggers it (0: off, the paper's logic)
+    N_ROADS = 10
+    ROADS = 11
 
 
 class RF(IntEnum):
@@ -129,7 +130,18 @@ def abs_step(p, s, meas, requested, command, flags):
             torque = min(req, t_min)
         if engaged:
             q, torque = fsm_step(
-                q, torque, slip, req, t_max, t_min, s_min, s_max, rate, h, p[AP.GUARD]
+                q,
+                torque,
+                slip,
+                req,
+                t_max,
+                t_min,
+                s_min,
+                s_max,
+                rate,
+                h,
+                p[AP.GUARD],
+                p[AP.DEEP],
             )
             command[i] = torque
             if front:
@@ -155,10 +167,11 @@ def pack(
     radius: float,
     dt: float,
     guard: float = 1.0,
+    deep: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The parameter and state arrays of the loop's ABS controller.
 
-    ``guard``: release-rate factor of the FSM's guard (1 for the paper's logic).
+    ``guard``, ``deep``: the FSM's fast release (off by default: the paper's logic).
     """
     choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
     if select not in choices:
@@ -173,6 +186,7 @@ def pack(
     p[AP.RADIUS] = radius
     p[AP.DT] = dt
     p[AP.GUARD] = guard
+    p[AP.DEEP] = deep
     p[AP.N_ROADS] = len(params.roads)
     for j, road in enumerate(params.roads):
         b = AP.ROADS + j * ROAD_FIELDS

@@ -8,17 +8,24 @@ The state machine drives the brake torque T with a rate u in {+k, 0, -k}:
 * q = 2 (lower): u = -k until T reaches T_bmin (Sigma_2) -> q = 3;
 * q = 3 (hold):  u = 0 until the slip drops to lambda_min (Sigma_4) -> q = 0.
 
-Two guards keep the cycle safe whatever beta = {T_bmax, T_bmin, lambda_min,
-lambda_max} is, including a beta changed in the middle of a cycle: a slip
-beyond lambda_max while raising goes to q = 2 at once, and lowering does not
-stop at T_bmin while the slip is still beyond lambda_max: below T_bmin it goes
-on at ``guard`` times k (so a T_bmin too high for the road keeps lowering
-instead of holding the wheel locked; holding low with such a slip lowers
-again). The standard ABS uses guard = 1 (the paper's one rate k: a beta much
-too high for the road still locks the wheel for a while, as in the paper's
-Table 4); the adaptive ABS, whose beta may be wrong until the estimator has
-caught up, uses GUARD_RATE_FACTOR. T itself is a state and never jumps: thresholds
-only decide when it stops moving.
+Guards keep the cycle safe whatever beta = {T_bmax, T_bmin, lambda_min,
+lambda_max} is, including a beta changed in the middle of a cycle:
+
+* a slip beyond lambda_max while raising goes to q = 2 at once;
+* a hold at T_bmax resumes raising when T_bmax moves above the torque (a new,
+  higher beta), instead of holding below the new line forever;
+* lowering does not stop at T_bmin while the slip is still beyond lambda_max,
+  so a T_bmin too high for the road keeps lowering instead of holding the
+  wheel locked (holding low with such a slip lowers again);
+* ``deep`` (the adaptive ABS, whose beta may be too high for the road until
+  the estimator has caught up): while the slip exceeds ``deep`` times
+  lambda_max the torque falls at ``guard`` times k, as a modulator's dump
+  valve does. The standard ABS keeps the paper's single rate k (deep = 0),
+  so a beta much too high for the road still locks its wheels for a while,
+  as in the paper's Table 4.
+
+T itself is a state and never jumps: thresholds only decide when it stops
+moving.
 
 The output never exceeds the driver's request: T_out = min(T, T_request), and
 T is pulled down to the request when the driver asks for less (no wind-up).
@@ -29,14 +36,16 @@ from __future__ import annotations
 import numba as nb
 
 RAISE, HOLD_HIGH, LOWER, HOLD_LOW = 0, 1, 2, 3
-#: The adaptive ABS's guard: below T_bmin with the slip still beyond lambda_max, the torque
-#: falls this many times faster than k (a modulator dumps pressure much faster than it
-#: builds it up). The standard ABS keeps the paper's single rate (factor 1).
-GUARD_RATE_FACTOR = 4.0
+#: The adaptive ABS's fast release: the torque falls this many times faster than k ...
+GUARD_RATE_FACTOR = 8.0
+#: ... while the slip exceeds this multiple of lambda_max (a beta too high for the road).
+DEEP_SLIP = 2.0
 
 
 @nb.njit(cache=True, inline="always")
-def fsm_step(q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h, guard=1.0):
+def fsm_step(
+    q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h, guard=1.0, deep=0.0
+):
     """One step of the four-state logic.
 
     Parameters
@@ -55,6 +64,9 @@ def fsm_step(q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h
         k, the torque rate [N m/s].
     h : float
         Step [s].
+    guard, deep : float
+        The fast release: at ``guard`` times ``rate`` while ``slip > deep * slip_max``
+        (``deep = 0``: off, the paper's logic).
 
     Returns
     -------
@@ -71,16 +83,18 @@ def fsm_step(q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h
     elif q == HOLD_HIGH:
         if slip >= slip_max:
             q = LOWER
+        elif torque < t_max - rate * h:  # the line moved up (a new beta): raise to it
+            q = RAISE
     elif q == LOWER:
-        lowered = torque - rate * h
+        step = rate * h
+        if deep > 0.0 and slip > deep * slip_max:
+            step *= guard  # deep slip: the beta is too high for the road, dump fast
+        lowered = torque - step
         if lowered <= t_min and slip < slip_max:
             torque = min(t_min, torque)  # stop at the line (or where it already is, below it)
             q = HOLD_LOW
-        elif lowered <= t_min:  # below T_bmin with the slip still beyond lambda_max: the
-            # beta is too high for the road; release fast, as a modulator's dump valve does
-            torque = max(torque - guard * rate * h, 0.0)
-        else:
-            torque = lowered
+        else:  # keeps lowering below T_bmin while the slip is still beyond lambda_max
+            torque = max(lowered, 0.0)
     else:  # HOLD_LOW
         if slip <= slip_min:
             q = RAISE

@@ -3,7 +3,7 @@
 A parameter file is JSON::
 
     {"format": "frabs-abs", "version": 1,
-     "rate_front": 30000.0, "rate_rear": 20000.0, "release_speed": 1.5,
+     "rate_front": 7500.0, "rate_rear": 5000.0, "release_speed": 2.5,
      "slip_source": "measured",
      "roads": [{"road": "dry", "mu": 1.0,
                 "front": {"t_max": ..., "t_min": ..., "slip_min": ..., "slip_max": ...},
@@ -75,7 +75,7 @@ class AbsParams:
     roads: tuple[RoadBeta, ...]
     rate_front: float = 30000.0  # [N m/s] k of the front wheels
     rate_rear: float = 20000.0  # [N m/s] k of the rear wheels
-    release_speed: float = 1.5  # [m/s] the ABS lets go below ~5 km/h
+    release_speed: float = 2.5  # [m/s] the ABS lets go below 9 km/h
     slip_source: str = "measured"  # "measured" (the paper's) or "estimated"
     provenance: str = field(default="", compare=False)
 

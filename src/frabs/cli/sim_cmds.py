@@ -49,7 +49,7 @@ def _mode(scenario) -> str:
     return abs_mode_of(scenario)
 
 
-def _abs_controller(scenario, params_file, models):
+def _abs_controller(scenario, params_file, models, estimator_file):
     from frabs.abs import params as abs_params
     from frabs.abs.controller import abs_mode_of, make_controller
     from frabs.vehicle.params import VehicleParams
@@ -57,11 +57,15 @@ def _abs_controller(scenario, params_file, models):
     mode = abs_mode_of(scenario)
     if models and mode != "adaptive":
         raise FrabsError("--models is for --abs adaptive")
+    if estimator_file is not None and mode != "adaptive":
+        raise FrabsError("--estimator-params is for --abs adaptive")
     params = abs_params.load(params_file) if params_file is not None else None
     if mode == "adaptive":
         from frabs.abs.adaptive import adaptive_controller
+        from frabs.experiments import estimator_params
 
-        return adaptive_controller(VehicleParams(), models or [], params)
+        options = estimator_params.load(estimator_file) if estimator_file is not None else {}
+        return adaptive_controller(VehicleParams(), models or [], params, **options)
     return make_controller(mode, VehicleParams(), params)
 
 
@@ -86,6 +90,11 @@ def simulate(
     ),
     models: list[Path] = typer.Option(
         None, "--models", help="Road models for --abs adaptive: --models DRY WET SNOW ICE."
+    ),
+    estimator_params: Path = typer.Option(
+        None,
+        "--estimator-params",
+        help="MSPRT parameter file for --abs adaptive (frabs tune --target msprt).",
     ),
     friction: str = typer.Option(
         None, "--friction", help='Friction along the road, "x0:mu0,x1:mu1,..." [m:-].'
@@ -125,7 +134,7 @@ def simulate(
         raw = dict(raw, abs=abs_mode)
         overrides.pop("abs")
     scen = scenarios.resolve(raw, source, **overrides)
-    controller = _abs_controller(scen, abs_params, models)
+    controller = _abs_controller(scen, abs_params, models, estimator_params)
     result = _run_with_progress(run, scen, seed=seed, controller=controller)
     if out is not None:
         write_telemetry(result.telemetry, out)

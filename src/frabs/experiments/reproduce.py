@@ -1,0 +1,644 @@
+"""``frabs reproduce``: the paper's experiments end to end, from nothing.
+
+1. the ``training`` drive on the four roads (Fig. 4a) and a held-out
+   ``validation`` drive per road;
+2. ``msnn``, ``msnn18`` and ``gpnn`` trained on each road and scored on the
+   held-out drives (Table 5, Fig. 11);
+3. the equilibrium manifolds and the tuned beta (Fig. 6, Table 3);
+4. the closed-loop comparison of the four standard ABS, the adaptive
+   (friction-aware) ABS and an oracle on the ``test`` drive (Table 4, Fig. 9);
+5. online estimation with WTA and MSPRT on that drive (Fig. 8);
+6. the same MS-NN and estimation experiments on the authors' logs when they
+   are present.
+
+Everything a run writes goes into one directory: ``results.json`` (every
+table as data, the paper's numbers beside ours, no wall times so that two
+runs with the same seed give the same file), figures (PNG and SVG), the
+trained models, the telemetry, and ``report.html``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from frabs import scenarios
+from frabs.errors import FrabsError
+from frabs.experiments import paper
+from frabs.road import SURFACES
+from frabs.telemetry import Telemetry, read_telemetry, validate_frame, write_telemetry
+from frabs.vehicle.params import G, VehicleParams
+from frabs.vehicle.simulator import simulate
+
+ROADS = tuple(SURFACES)
+ARCHS = ("msnn", "msnn18", "gpnn")
+TEST_MODES = ("dry", "wet", "snow", "ice", "adaptive", "oracle")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What a run does. ``quick`` is the same pipeline with fewer epochs (for CI)."""
+
+    seed: int = 0
+    quick: bool = False
+    authors: Path | None = None
+    workers: int = 2
+    road_arch: str = "msnn"  # the networks of the estimator and the adaptive ABS
+
+    @property
+    def epochs(self) -> int:
+        return 30 if self.quick else 200
+
+    @property
+    def replicates(self) -> int:
+        """Independent repetitions of Table 5 (new sensor noise and network seeds).
+
+        The three networks score within a few percent of each other on a
+        noise floor of about 0.33 m/s^2, so one draw can rank them either way;
+        the full run reports the mean of three.
+        """
+        return 1 if self.quick else 3
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        value = float(value)
+        return round(value, 6) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _telemetry(result, source: str) -> Telemetry:
+    return Telemetry(validate_frame(result.telemetry, source), source)
+
+
+# ---------------------------------------------------------------- 1. training data
+def training_data(settings: Settings, out: Path) -> dict[str, Any]:
+    """Simulate the training and validation drives of every road."""
+    from frabs import plots
+
+    logs = {}
+    for rep, suffix in enumerate(_suffixes(settings)):
+        for i, road in enumerate(ROADS):
+            for name, seed in (
+                ("training", settings.seed + i + 1000 * rep),
+                ("validation", settings.seed + 100 + i + 1000 * rep),
+            ):
+                result = simulate(scenarios.load(name, road=road), seed=seed)
+                path = out / "telemetry" / f"{name}_{road}{suffix}.parquet"
+                write_telemetry(result.telemetry, path)
+                logs[(name, road + suffix)] = (result, path)
+    fig = plots.training_drives({road: logs[("training", road)][0].telemetry for road in ROADS})
+    plots.save(fig, out / "figures" / "fig4a_training", ("png", "svg"))
+    rows = []
+    for road in ROADS:
+        result = logs[("training", road)][0]
+        tel = result.telemetry
+        rows.append(
+            {
+                "road": road,
+                "samples": result.samples,
+                "speed_min": tel.vx.min(),
+                "speed_max": tel.vx.max(),
+                "brake_pedal_max": tel.brake_pedal.max(),
+                "max_deceleration_g": -tel.ax.min() / G,
+                "speed_tracking_rmse": result.speed_tracking_rmse,
+            }
+        )
+    return {"rows": rows, "paths": {f"{k[0]}_{k[1]}": str(v[1]) for k, v in logs.items()}}
+
+
+# ---------------------------------------------------------------- 2. networks
+def _train_one(job: tuple) -> tuple:
+    """Train one network in a worker process; returns ((arch, road, tag), metrics).
+
+    ``tag`` tells apart networks of the same arch and road: the Table 5
+    replicate, or ``"estimator"`` for the authors'-log estimator nets.
+    """
+    arch, road, rep, train_paths, test_paths, out_dir, epochs, seed, nominal = job
+    from frabs.msnn import train
+
+    result = train(
+        [Path(p) for p in train_paths], arch, road=road, epochs=epochs, seed=seed, nominal=nominal
+    )
+    result.model.save(out_dir)
+    metrics = result.model.evaluate([read_telemetry(p) for p in test_paths])
+    physical = dict(result.model.physical) if result.model.physical else None
+    return (arch, road, rep), {
+        "rmse": metrics["rmse"],
+        "fvu": metrics["fvu"],
+        "samples": metrics["samples"],
+        "physical": physical,
+    }
+
+
+def _suffixes(settings: Settings) -> list[str]:
+    """File suffix of each Table 5 replicate (replicate 0 has none)."""
+    return [f"_r{rep}" if rep else "" for rep in range(settings.replicates)]
+
+
+def _train_all(jobs: list[tuple], workers: int) -> dict:
+    if workers <= 1:
+        return dict(_train_one(job) for job in jobs)
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        return dict(pool.map(_train_one, jobs))
+
+
+def networks(settings: Settings, out: Path, data: dict) -> dict[str, Any]:
+    """Train every architecture on every road; score on the held-out drives."""
+    from frabs.experiments.msnn_benchmark import nominal_of
+
+    paths = data["paths"]
+    archs = list(dict.fromkeys((*ARCHS, settings.road_arch)))
+    nominal = nominal_of()
+    jobs = [
+        (
+            arch,
+            road,
+            rep,
+            [paths[f"training_{road}{suffix}"]],
+            [paths[f"validation_{road}{suffix}"]],
+            out / "models" / f"{arch}-{road}{suffix}",
+            settings.epochs,
+            settings.seed + rep,
+            nominal,
+        )
+        for rep, suffix in enumerate(_suffixes(settings))
+        for arch in archs
+        for road in ROADS
+    ]
+    scores = _train_all(jobs, settings.workers)
+    table = []
+    for arch in archs:
+        for road in ROADS:
+            reps = [scores[(arch, road, rep)] for rep in range(settings.replicates)]
+            row = {"arch": arch, "road": road}
+            for k in ("rmse", "fvu"):
+                values = np.array([r[k] for r in reps])
+                row[k] = float(values.mean())
+                row[f"{k}_sd"] = float(values.std(ddof=1)) if len(values) > 1 else 0.0
+            row["replicates"] = len(reps)
+            table.append(row)
+    _fig11(out, data, archs)
+    return {
+        "table5": table,
+        "paper_table5": paper.TABLE5,
+        # relative to the run's directory, so that results.json does not depend on where it is
+        "models": {f"{a}-{r}": f"models/{a}-{r}" for a in archs for r in ROADS},
+    }
+
+
+def _fig11(out: Path, data: dict, archs) -> None:
+    from frabs import plots
+    from frabs.msnn import load_model
+
+    panels = {}
+    for road in ROADS:
+        tel = read_telemetry(data["paths"][f"validation_{road}"])
+        preds = {arch: load_model(out / "models" / f"{arch}-{road}").predict(tel) for arch in archs}
+        panels[road] = (tel, preds)
+    plots.save(plots.predictions(panels), out / "figures" / "fig11_predictions", ("png", "svg"))
+
+
+# ---------------------------------------------------------------- 3. ABS tuning
+def abs_tuning(settings: Settings, out: Path) -> dict[str, Any]:
+    """Manifolds (Fig. 6b), the limit cycle (Fig. 6a), the tuned table (Table 3),
+    and emergency stops with each road's ABS."""
+    import dataclasses as dc
+
+    from frabs import plots
+    from frabs.abs import params as abs_params
+    from frabs.abs.controller import make_controller
+    from frabs.abs.manifold import axle_manifolds
+    from frabs.vehicle.tire import Tire
+
+    car = VehicleParams()
+    table = abs_params.load()
+    plots.save(plots.manifolds(car), out / "figures" / "fig6b_manifolds", ("png", "svg"))
+    stop = dc.replace(scenarios.load("straight-brake", road="wet", v0=30.0), log_rate_hz=1000.0)
+    run = simulate(stop, controller=make_controller("wet", car, table), seed=settings.seed)
+    fig = plots.limit_cycle(
+        run.telemetry,
+        axle_manifolds(0.75, car)[0],
+        table.road("wet").front,
+        title="Standard ABS of wet road on wet road, front-left wheel",
+    )
+    plots.save(fig, out / "figures" / "fig6a_limit_cycle", ("png", "svg"))
+    manifold_rows = []
+    for road, mu in SURFACES.items():
+        front, rear = axle_manifolds(mu, car)
+        manifold_rows.append(
+            {
+                "road": road,
+                "front_peak_torque_nm": front.peak_torque,
+                "front_slip_peak": front.slip_at_peak,
+                "rear_peak_torque_nm": rear.peak_torque,
+                "rear_slip_peak": rear.slip_at_peak,
+            }
+        )
+    beta_rows = [
+        {
+            "road": r.road,
+            **{f"front_{k}": v for k, v in dc.asdict(r.front).items()},
+            **{f"rear_{k}": v for k, v in dc.asdict(r.rear).items()},
+        }
+        for r in table.roads
+    ]
+    stops = []
+    for road, mu in SURFACES.items():
+        for mode in ("off", road):
+            result = simulate(
+                scenarios.load("straight-brake", road=road, v0=30.0),
+                controller=make_controller(mode, car, table),
+                seed=settings.seed,
+            )
+            event = result.events[0]
+            z = event.v0**2 / (2.0 * G * event.distance_m)
+            stops.append(
+                {
+                    "road": road,
+                    "abs": mode,
+                    "distance_m": event.distance_m,
+                    "adhesion_utilisation": z / Tire().braking_characteristics(mu)["mu_peak"],
+                    "max_slip": result.max_slip,
+                    "wheel_lock": result.wheel_lock,
+                }
+            )
+    return {
+        "manifolds": manifold_rows,
+        "table3": beta_rows,
+        "paper_table3": paper.TABLE3,
+        "rate_front": table.rate_front,
+        "rate_rear": table.rate_rear,
+        "stops": stops,
+    }
+
+
+# ---------------------------------------------------------------- 4-5. test drive
+def test_drive(settings: Settings, out: Path, nets: dict) -> dict[str, Any]:
+    """The four standard ABS, the adaptive ABS and the oracle on the test drive (Table 4,
+    Fig. 9); WTA and MSPRT over the adaptive run's telemetry (Fig. 8)."""
+    from frabs import plots
+    from frabs.abs.adaptive import adaptive_controller
+    from frabs.abs.controller import make_controller
+
+    car = VehicleParams()
+    model_dirs = [out / nets["models"][f"{settings.road_arch}-{road}"] for road in ROADS]
+    scen = scenarios.load("test")
+    runs = {}
+    for mode in TEST_MODES:
+        controller = (
+            adaptive_controller(car, model_dirs)
+            if mode == "adaptive"
+            else make_controller(mode, car)
+        )
+        result = simulate(scen, controller=controller, seed=settings.seed)
+        write_telemetry(result.telemetry, out / "telemetry" / f"test_{mode}.parquet")
+        runs[mode] = result
+    table4 = []
+    for mode, result in runs.items():
+        events = result.events
+        row = {
+            "abs": mode,
+            "events": len(events),
+            "total_m": result.braking_distance_m,
+            "max_slip": result.max_slip,
+            "wheel_lock": result.wheel_lock,
+        }
+        for i, event in enumerate(events[:2]):
+            row[f"event{i + 1}_m"] = event.distance_m
+            row[f"event{i + 1}_lock"] = event.wheel_lock
+            row[f"event{i + 1}_mu"] = scen.friction_at(event.start_x)[0]
+        if mode == "adaptive":
+            row["switches"] = int(np.count_nonzero(np.diff(result.telemetry.selected)))
+        table4.append(row)
+    windows = [(e.start_s - 1.0, e.start_s + e.duration_s + 1.0) for e in runs["oracle"].events]
+    plots.save(
+        plots.abs_comparison({m: r.telemetry for m, r in runs.items()}, windows, car.wheel_radius),
+        out / "figures" / "fig9_abs",
+        ("png", "svg"),
+    )
+    tel = _telemetry(runs["adaptive"], "test drive, adaptive ABS")
+    estimates = _estimates(
+        model_dirs,
+        tel,
+        "Friction estimation on the test drive (adaptive ABS)",
+        out / "figures" / "fig8a_estimation",
+    )
+    estimation = {}
+    for method, est in estimates.items():
+        metrics = est.evaluate(tel)
+        estimation[method] = {
+            "switches": metrics["switches"],
+            "accuracy": metrics["accuracy"],
+            "accuracy_braking": metrics["accuracy_braking"],
+            "braking_events": _event_selection(est, tel, runs["adaptive"].events),
+            "mean_latency_s": metrics["mean_latency_s"],
+        }
+    return {"table4": table4, "paper_table4": paper.TABLE4, "estimation": estimation}
+
+
+def _estimates(model_dirs, tel: Telemetry, title: str, figure: Path) -> dict:
+    """WTA and MSPRT over one log, and their Fig. 8a-like figure."""
+    from frabs import plots
+    from frabs.estimation import estimate_log
+    from frabs.estimation.figures import selection_figure
+
+    estimates = {m: estimate_log(model_dirs, tel, method=m) for m in ("wta", "msprt")}
+    fig = selection_figure(
+        estimates["wta"], estimates["msprt"], mu_true=tel.column("mu"), title=title
+    )
+    plots.save(fig, figure, ("png", "svg"))
+    return estimates
+
+
+def _event_selection(est, tel: Telemetry, events) -> list[dict]:
+    """Per braking event: the road the estimator selected most and the true one."""
+    rows = []
+    labels = [m.road for m in est.models]
+    mus = np.array([m.mu for m in est.models])
+    time_ = est.time
+    mu = tel.column("mu")
+    for event in events[:2]:
+        inside = (time_ >= event.start_s) & (time_ <= event.start_s + event.duration_s)
+        if not inside.any():
+            continue
+        picks = np.bincount(est.selected[inside], minlength=len(labels))
+        chosen = int(np.argmax(picks))
+        true = int(np.argmin(np.abs(mus - float(np.median(mu[inside])))))
+        rows.append(
+            {
+                "start_s": event.start_s,
+                "selected": labels[chosen],
+                "true": labels[true],
+                "share": float(picks[chosen] / inside.sum()),
+                "correct": chosen == true,
+            }
+        )
+    return rows
+
+
+# ---------------------------------------------------------------- 6. authors' logs
+def authors_logs(settings: Settings, out: Path) -> dict[str, Any] | None:
+    """MS-NN and estimation experiments on the authors' telemetry, if present."""
+    root = settings.authors
+    if root is None or not (root / "dry_noise.csv").exists():
+        return None
+    from frabs.estimation.drives import authors_standin
+
+    archs = ("msnn", "msnn-fl", "msnn18", "gpnn")
+    jobs = [
+        (
+            arch,
+            road,
+            0,
+            [root / f"{road}_noise.csv"],
+            [root / f"{road}_pedal_noise.csv"],
+            out / "models" / "authors" / f"{arch}-{road}",
+            settings.epochs,
+            settings.seed,
+            None,
+        )
+        for arch in archs
+        for road in ROADS
+    ]
+    jobs += [
+        (
+            settings.road_arch,
+            road,
+            "estimator",
+            [root / f"{road}_noise.csv", root / f"{road}_pedal_noise.csv"],
+            [root / f"{road}_pedal_noise.csv"],
+            out / "models" / "authors" / f"estimator-{road}",
+            settings.epochs,
+            settings.seed,
+            None,
+        )
+        for road in ROADS
+    ]
+    scores = _train_all(jobs, settings.workers)
+    table = [
+        {
+            "arch": arch,
+            "road": road,
+            "rmse": scores[(arch, road, 0)]["rmse"],
+            "fvu": scores[(arch, road, 0)]["fvu"],
+        }
+        for arch in archs
+        for road in ROADS
+    ]
+    drive = authors_standin(root)
+    write_telemetry(drive.frame, out / "telemetry" / "authors_standin.parquet")
+    model_dirs = [out / "models" / "authors" / f"estimator-{road}" for road in ROADS]
+    estimates = _estimates(
+        model_dirs,
+        drive,
+        "Friction estimation on the authors' logs (stand-in drive)",
+        out / "figures" / "fig8_authors_estimation",
+    )
+    estimation = {
+        m: {k: e.evaluate(drive)[k] for k in ("switches", "accuracy", "accuracy_braking")}
+        for m, e in estimates.items()
+    }
+    return {"msnn": table, "authors_rmse": paper.AUTHORS_RMSE, "estimation": estimation}
+
+
+# ---------------------------------------------------------------- claims and report
+def claims(results: dict) -> list:
+    """The paper's qualitative claims, checked against this run's numbers."""
+    from frabs.report.html import Claim
+
+    out = []
+    t5 = {(r["arch"], r["road"]): r for r in results["networks"]["table5"]}
+    wins = [
+        all(
+            t5[("msnn", road)][k] < t5[(other, road)][k]
+            for other in ("msnn18", "gpnn")
+            for k in ("rmse", "fvu")
+        )
+        for road in ROADS
+    ]
+    out.append(
+        Claim(
+            "msnn_beats_benchmarks",
+            "MS-NN beats both benchmarks in RMSE and FVU (Table 5)",
+            "lower RMSE and FVU than both on dry and ice (14.9-55.1 % in RMSE)",
+            f"lower in both on {sum(wins)} of 4 roads"
+            + (
+                f", mean of {t5[('msnn', 'dry')]['replicates']} runs"
+                if t5[("msnn", "dry")].get("replicates", 1) > 1
+                else ""
+            )
+            + " (RMSE "
+            + ", ".join(
+                f"{road} {t5[('msnn', road)]['rmse']:.3f} vs "
+                f"{min(t5[(a, road)]['rmse'] for a in ('msnn18', 'gpnn')):.3f}"
+                for road in ROADS
+            )
+            + " m/s^2)",
+            all(wins),
+        )
+    )
+    est = results["test_drive"]["estimation"]
+    ratio = est["wta"]["switches"] / max(est["msprt"]["switches"], 1)
+    out.append(
+        Claim(
+            "msprt_fewer_switches",
+            "MSPRT switches far less than WTA (Fig. 8a)",
+            "WTA switches very frequently in low-acceleration regions, MSPRT rarely",
+            f"WTA {est['wta']['switches']} switches, MSPRT {est['msprt']['switches']} "
+            f"({ratio:.0f}x fewer)",
+            est["msprt"]["switches"] * 5 <= est["wta"]["switches"],
+        )
+    )
+    events = est["msprt"]["braking_events"]
+    right = [e["correct"] for e in events]
+    out.append(
+        Claim(
+            "msprt_right_road",
+            "MSPRT selects the right road in both hard brakings (Fig. 8a)",
+            "snowy model in the first braking, wet model in the second",
+            "; ".join(
+                f"t={e['start_s']:.0f} s: {e['selected']} ({100 * e['share']:.0f} % of the "
+                f"braking), true {e['true']}"
+                for e in events
+            ),
+            len(right) == 2 and all(right),
+        )
+    )
+    t4 = {r["abs"]: r for r in results["test_drive"]["table4"]}
+    fixed = min(t4[m]["total_m"] for m in ("dry", "wet", "snow", "ice"))
+    adaptive = t4["adaptive"]
+    out.append(
+        Claim(
+            "adaptive_shortest",
+            "The adaptive ABS has the shortest total braking distance (Table 4)",
+            "94.43 m against 97.38-158.60 m for the standard ABS",
+            f"{adaptive['total_m']:.1f} m against {fixed:.1f} m for the best standard ABS",
+            adaptive["total_m"] <= fixed,
+        )
+    )
+    out.append(
+        Claim(
+            "adaptive_no_lock",
+            "The adaptive ABS never locks a wheel and keeps the slip <= 0.3",
+            "no wheel lock, max slip 0.27",
+            f"wheel lock: {'yes' if adaptive['wheel_lock'] else 'no'}"
+            f", max slip {adaptive['max_slip']:.2f}",
+            (not adaptive["wheel_lock"]) and adaptive["max_slip"] <= 0.3,
+        )
+    )
+    out.append(
+        Claim(
+            "dry_abs_locks",
+            "The standard ABS tuned for dry road locks on the low-friction braking",
+            "the dry- and wet-tuned ABS lock the wheels in the first (near-snowy) braking",
+            f"dry-tuned: {'locks' if t4['dry'].get('event1_lock') else 'does not lock'}; "
+            f"wet-tuned: {'locks' if t4['wet'].get('event1_lock') else 'does not lock'}",
+            bool(t4["dry"].get("event1_lock")),
+        )
+    )
+    out.append(
+        Claim(
+            "adaptive_near_oracle",
+            "The adaptive ABS comes within 3 % of an oracle that knows the road (frabs)",
+            "(not in the paper)",
+            f"{adaptive['total_m']:.1f} m against {t4['oracle']['total_m']:.1f} m",
+            adaptive["total_m"] <= 1.03 * t4["oracle"]["total_m"],
+        )
+    )
+    return out
+
+
+def reproduce(
+    out: Path, settings: Settings, progress: Callable[[str, int, int], None] | None = None
+) -> dict[str, Any]:
+    """Run every step; write the directory; return the results and the wall time.
+
+    The run is built in a hidden sibling directory and moved to ``out`` only
+    when complete, so a failed or killed run leaves no half-written ``out``.
+    An existing ``out`` is replaced only if it is an earlier run's directory.
+    """
+    if out.exists() and any(out.iterdir()) and not (out / "results.json").is_file():
+        raise FrabsError(f"--out {out}: exists, is not empty and is not a frabs reproduce run")
+    stage = out.parent / f".{out.name}.partial"
+    shutil.rmtree(stage, ignore_errors=True)
+    stage.mkdir(parents=True)
+    try:
+        done = _reproduce(stage, settings, progress)
+        if out.exists():
+            shutil.rmtree(out)
+        stage.rename(out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    return done
+
+
+def _reproduce(
+    out: Path, settings: Settings, progress: Callable[[str, int, int], None] | None
+) -> dict[str, Any]:
+    from frabs.report import build
+
+    progress = progress or (lambda step, done, total: None)
+    start = time.perf_counter()
+    steps = 6 if settings.authors else 5
+    results: dict[str, Any] = {
+        "settings": {
+            "seed": settings.seed,
+            "quick": settings.quick,
+            "epochs": settings.epochs,
+            "road_arch": settings.road_arch,
+        }
+    }
+    progress("training drives", 0, steps)
+    data = training_data(settings, out)
+    results["training"] = data["rows"]
+    progress("networks", 1, steps)
+    results["networks"] = networks(settings, out, data)
+    progress("ABS tuning", 2, steps)
+    results["abs"] = abs_tuning(settings, out)
+    progress("test drive", 3, steps)
+    results["test_drive"] = test_drive(settings, out, results["networks"])
+    if settings.authors:
+        progress("authors' logs", 4, steps)
+        results["authors"] = authors_logs(settings, out)
+    progress("report", steps - 1, steps)
+    results["claims"] = [
+        dict(key=c.key, text=c.text, paper=c.paper, ours=c.ours, holds=c.holds)
+        for c in claims(results)
+    ]
+    clean = _jsonable(results)
+    (out / "results.json").write_text(json.dumps(clean, indent=1, sort_keys=True) + "\n")
+    build.write_report(out, clean)
+    progress("done", steps, steps)
+    return {"results": clean, "wall_s": time.perf_counter() - start}
+
+
+def default_authors() -> Path | None:
+    """The authors' telemetry next to this checkout (``../shared/data/authors``), if any."""
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        candidate = parent / "shared" / "data" / "authors"
+        if (candidate / "dry_noise.csv").exists():
+            return candidate
+    return None

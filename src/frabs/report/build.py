@@ -1,0 +1,284 @@
+"""Turn ``results.json`` and the figures of a reproduction directory into ``report.html``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from frabs.errors import FrabsError
+from frabs.fileio import atomic_path
+from frabs.report.html import Claim, Figure, Table, render
+
+ROADS = ("dry", "wet", "snow", "ice")
+
+
+def _fig(out: Path, key: str, title: str, caption: str = "") -> list[Figure]:
+    path = out / "figures" / f"{key}.png"
+    if not path.is_file():
+        raise FrabsError(f"{path}: figure missing; the report needs every figure of the run")
+    return [Figure(key, title, path, caption)]
+
+
+def _training(results: dict) -> Table:
+    rows = [
+        (
+            r["road"],
+            r["samples"],
+            r["speed_min"],
+            r["speed_max"],
+            r["brake_pedal_max"],
+            r["max_deceleration_g"],
+            r["speed_tracking_rmse"],
+        )
+        for r in results["training"]
+    ]
+    return Table(
+        "training",
+        "Training drives (350 s at 20 Hz per road)",
+        (
+            "road",
+            "samples",
+            "v min [m/s]",
+            "v max [m/s]",
+            "brake pedal max",
+            "max deceleration [g]",
+            "PID RMS error [m/s]",
+        ),
+        rows,
+    )
+
+
+def _table5(results: dict) -> Table:
+    net = results["networks"]
+    by = {(r["arch"], r["road"]): r for r in net["table5"]}
+    paper = net["paper_table5"]
+    rows = []
+    replicates = net["table5"][0].get("replicates", 1)
+    for arch in dict.fromkeys(r["arch"] for r in net["table5"]):
+        row = [arch]
+        for road in ROADS:
+            r = by[(arch, road)]
+            spread = f" (±{r['rmse_sd']:.3f})" if replicates > 1 else ""
+            row.append(f"{r['rmse']:.3f}{spread} / {r['fvu']:.3f}")
+        ref = paper.get(arch)
+        row.append(f"{ref['dry'][0]:.3f} / {ref['dry'][1]:.3f}" if ref else None)
+        row.append(f"{ref['ice'][0]:.3f} / {ref['ice'][1]:.3f}" if ref else None)
+        rows.append(row)
+    return Table(
+        "table5",
+        "Table 5: RMSE [m/s²] / FVU on the held-out drives",
+        ("network", *ROADS, "paper dry", "paper ice"),
+        rows,
+        "Trained on the training drive of each road, scored on another drive "
+        "(validation scenario, other seed)"
+        + (
+            f"; mean of {replicates} repetitions with new sensor noise and network "
+            "seeds (± the standard deviation of the RMSE)"
+            if replicates > 1
+            else ""
+        )
+        + ". The paper's columns are its own car.",
+    )
+
+
+def _table3(results: dict) -> Table:
+    rows = []
+    paper = results["abs"]["paper_table3"]
+    for r in results["abs"]["table3"]:
+        p = paper[r["road"]]
+        rows.append(
+            (
+                r["road"],
+                f"{r['front_t_max']:.0f} / {r['rear_t_max']:.0f}",
+                f"{r['front_t_min']:.0f} / {r['rear_t_min']:.0f}",
+                f"{r['front_slip_max']:.3f} / {r['rear_slip_max']:.3f}",
+                f"{r['front_slip_min']:.3f} / {r['rear_slip_min']:.3f}",
+                f"{p['t_max'][0]}/{p['t_max'][1]}, {p['t_min'][0]}/{p['t_min'][1]}, "
+                f"{p['slip_max'][0]}, {p['slip_min'][0]}",
+            )
+        )
+    return Table(
+        "table3",
+        "Table 3: tuned ABS thresholds (front / rear)",
+        (
+            "road",
+            "T_bmax [N m]",
+            "T_bmin [N m]",
+            "lambda_max",
+            "lambda_min",
+            "paper (their car): T_bmax, T_bmin, lambda_max, lambda_min",
+        ),
+        rows,
+        f"Torque rate k = {results['abs']['rate_front']:.0f} / "
+        f"{results['abs']['rate_rear']:.0f} N m/s. From the manifold, fine-tuned on "
+        "the abs-tuning maneuver (docs/abs.md).",
+    )
+
+
+def _stops(results: dict) -> Table:
+    rows = [
+        (
+            r["road"],
+            r["abs"],
+            r["distance_m"],
+            r["adhesion_utilisation"],
+            r["max_slip"],
+            "yes" if r["wheel_lock"] else "no",
+        )
+        for r in results["abs"]["stops"]
+    ]
+    return Table(
+        "stops",
+        "Emergency stops from 30 m/s, pedal 1",
+        ("road", "ABS", "distance [m]", "adhesion utilisation", "max slip", "wheel lock"),
+        rows,
+        "UN ECE R13-H asks an adhesion utilisation >= 0.75.",
+    )
+
+
+def _table4(results: dict) -> Table:
+    paper = results["test_drive"]["paper_table4"]
+    rows = []
+    for r in results["test_drive"]["table4"]:
+        p = paper.get(r["abs"], {})
+        rows.append(
+            (
+                r["abs"],
+                r.get("event1_m"),
+                r.get("event2_m"),
+                r["total_m"],
+                r["max_slip"],
+                "yes" if r["wheel_lock"] else "no",
+                r.get("switches"),
+                p.get("event1_m"),
+                p.get("event2_m"),
+                p.get("total_m"),
+            )
+        )
+    return Table(
+        "table4",
+        "Table 4: braking distances on the test drive",
+        (
+            "ABS",
+            "event 1 [m]",
+            "event 2 [m]",
+            "total [m]",
+            "max slip",
+            "wheel lock",
+            "switches",
+            "paper event 1",
+            "paper event 2",
+            "paper total",
+        ),
+        rows,
+        "Event 1 on the near-snowy stretch (mu 0.48), event 2 on the near-wet one "
+        "(0.73). The oracle uses the beta of the road class nearest the true friction.",
+    )
+
+
+def _estimation(results: dict) -> Table:
+    est = results["test_drive"]["estimation"]
+    rows = [
+        (m, e["switches"], e["accuracy"], e["accuracy_braking"], e["mean_latency_s"])
+        for m, e in est.items()
+    ]
+    return Table(
+        "estimation",
+        "Online friction estimation on the test drive",
+        ("method", "switches", "accuracy (all)", "accuracy (braking)", "mean latency [s]"),
+        rows,
+        "Accuracy: the selected road class is the one nearest the true friction.",
+    )
+
+
+def _authors(results: dict) -> list[Table]:
+    data = results.get("authors")
+    if not data:
+        return []
+    by = {(r["arch"], r["road"]): r for r in data["msnn"]}
+    rows = [
+        [arch]
+        + [f"{by[(arch, road)]['rmse']:.3f} / {by[(arch, road)]['fvu']:.3f}" for road in ROADS]
+        for arch in dict.fromkeys(r["arch"] for r in data["msnn"])
+    ]
+    rows.append(["authors' setup (RMSE)"] + [f"{data['authors_rmse'][r]:.2f}" for r in ROADS])
+    est = [
+        (m, e["switches"], e["accuracy"], e["accuracy_braking"])
+        for m, e in data["estimation"].items()
+    ]
+    return [
+        Table(
+            "authors_msnn",
+            "Authors' logs: trained on {road}_noise, scored on {road}_pedal_noise (RMSE / FVU)",
+            ("network", *ROADS),
+            rows,
+            "msnn-fl is frabs' friction-limited extension (docs/msnn.md).",
+        ),
+        Table(
+            "authors_estimation",
+            "Authors' logs: estimation on a 100 s stand-in drive",
+            ("method", "switches", "accuracy (all)", "accuracy (braking)"),
+            est,
+            "Spliced from their dry, snow, ice and wet logs (docs/estimation.md).",
+        ),
+    ]
+
+
+def write_report(out: Path, results: dict[str, Any]) -> Path:
+    """Write ``out/report.html`` (atomically) from the results and the figures."""
+    claims = [Claim(**c) for c in results["claims"]]
+    sections = [
+        (
+            "Training data",
+            [_training(results)],
+            _fig(out, "fig4a_training", "Fig. 4a: training drives"),
+            "",
+        ),
+        (
+            "MS-NN against the literature benchmarks",
+            [_table5(results)],
+            _fig(out, "fig11_predictions", "Fig. 11: predictions on the held-out drives"),
+            "",
+        ),
+        (
+            "ABS tuning",
+            [_table3(results), _stops(results)],
+            _fig(out, "fig6b_manifolds", "Fig. 6b: equilibrium manifolds")
+            + _fig(out, "fig6a_limit_cycle", "Fig. 6a: limit cycle on the manifold"),
+            "",
+        ),
+        (
+            "Friction estimation",
+            [_estimation(results)],
+            _fig(out, "fig8a_estimation", "Fig. 8a: WTA and MSPRT on the test drive"),
+            "",
+        ),
+        (
+            "Adaptive against standard ABS",
+            [_table4(results)],
+            _fig(out, "fig9_abs", "Fig. 9: speeds and wheel speeds in the two brakings"),
+            "",
+        ),
+    ]
+    authors = _authors(results)
+    if authors:
+        sections.append(
+            (
+                "The authors' logs",
+                authors,
+                _fig(out, "fig8_authors_estimation", "Estimation on the authors' stand-in drive"),
+                "",
+            )
+        )
+    settings = results["settings"]
+    meta = {
+        "seed": settings["seed"],
+        "mode": "quick" if settings["quick"] else "full",
+        "epochs": settings["epochs"],
+        "road models": settings["road_arch"],
+    }
+    page = render("frabs: reproduction of Piccinini et al. (2025)", meta, claims, sections)
+    target = out / "report.html"
+    with atomic_path(target) as tmp:
+        tmp.write_text(page, encoding="utf-8")
+    return target

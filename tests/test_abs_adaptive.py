@@ -1,0 +1,123 @@
+"""The friction-aware ABS in closed loop on the test drive (issue #6, must-show 3 and 4).
+
+Four road models are trained here on the training drives, as ``frabs reproduce``
+does, so these tests exercise the real pipeline: simulator -> telemetry ->
+MS-NN -> estimator in the 1 kHz loop -> beta of the ABS.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from frabs import scenarios
+from frabs.abs.controller import make_controller
+from frabs.telemetry import Telemetry, validate_frame
+from frabs.vehicle.params import VehicleParams
+from frabs.vehicle.simulator import simulate
+
+ROADS = ("dry", "wet", "snow", "ice")
+CAR = VehicleParams()
+
+
+@pytest.fixture(scope="module")
+def models(tmp_path_factory):
+    pytest.importorskip("torch", reason="training road models needs torch")
+    from frabs.experiments.msnn_benchmark import nominal_of
+    from frabs.msnn import train
+
+    root = tmp_path_factory.mktemp("adaptive-models")
+    dirs = []
+    for i, road in enumerate(ROADS):
+        frame = simulate(scenarios.load("training", road=road), seed=i).telemetry
+        drive = Telemetry(validate_frame(frame, f"training/{road}"), f"training/{road}")
+        result = train(drive, "msnn", road=road, epochs=120, seed=0, nominal=nominal_of())
+        dirs.append(result.model.save(root / road))
+    return dirs
+
+
+@pytest.fixture(scope="module")
+def test_drive():
+    return scenarios.load("test")
+
+
+def _run(test_drive, models, **options):
+    from frabs.abs.adaptive import adaptive_controller
+
+    return simulate(test_drive, controller=adaptive_controller(CAR, models, **options), seed=0)
+
+
+def test_adaptive_abs_beats_every_standard_abs_without_locking(models, test_drive):
+    adaptive = _run(test_drive, models)
+    fixed = {
+        mode: simulate(test_drive, controller=make_controller(mode, CAR), seed=0) for mode in ROADS
+    }
+    assert not adaptive.wheel_lock
+    assert len(adaptive.events) == 2
+    best_fixed = min(r.braking_distance_m for r in fixed.values())
+    assert adaptive.braking_distance_m < best_fixed
+    oracle = simulate(test_drive, controller=make_controller("oracle", CAR), seed=0)
+    assert adaptive.braking_distance_m <= 1.10 * oracle.braking_distance_m
+    # in the near-snowy braking the ABS runs on the snow model's beta most of the time
+    tel = adaptive.telemetry
+    first = adaptive.events[0]
+    during = (tel.time >= first.start_s) & (tel.time <= first.start_s + first.duration_s)
+    assert (tel.selected[during] == ROADS.index("snow")).mean() > 0.5
+
+
+def test_adaptive_abs_is_deterministic(models, test_drive):
+    a, b = _run(test_drive, models), _run(test_drive, models)
+    assert a.braking_distance_m == b.braking_distance_m
+    assert np.array_equal(a.telemetry.selected.to_numpy(), b.telemetry.selected.to_numpy())
+
+
+def test_estimator_in_the_loop_matches_the_batch_estimate_of_its_log(models, test_drive):
+    """With the ABS's own rules off, the selection logged in the loop is the MSPRT
+    over exactly the logged readings: the loop and the offline tools agree."""
+    from frabs.estimation import estimate_log
+
+    run = _run(test_drive, models, start="current", spare_time=0.0, probe_hold=0.0)
+    log = Telemetry(validate_frame(run.telemetry, "test drive"), "test drive")
+    batch = estimate_log(models, log, method="msprt")
+    assert np.array_equal(run.telemetry.selected.to_numpy(), np.asarray(batch.selected))
+    # the last row has no controller step after it (see frabs.vehicle._loop)
+    np.testing.assert_allclose(
+        run.telemetry.mu_hat.to_numpy()[:-1], np.asarray(batch.mu_hat)[:-1], rtol=0, atol=1e-12
+    )
+
+
+def test_probing_up_recovers_grip_a_low_beta_would_waste(models):
+    """A stop that starts on the ice beta on a dry road: the probe-up rule climbs to
+    the dry beta, so the stop is far shorter than with the ice ABS."""
+    from frabs.abs.adaptive import adaptive_controller
+
+    scen = scenarios.load("straight-brake", road="dry", v0=25.0)
+    ice_start = adaptive_controller(CAR, models, initial=ROADS.index("ice"), start="current")
+    probing = simulate(scen, controller=ice_start, seed=0)
+    ice_abs = simulate(scen, controller=make_controller("ice", CAR), seed=0)
+    assert not probing.wheel_lock
+    assert probing.braking_distance_m < 0.75 * ice_abs.braking_distance_m
+    assert probing.telemetry.selected.iloc[-1] != ROADS.index("ice")
+
+
+def test_simulate_command_runs_the_adaptive_abs_with_tuned_msprt_parameters(
+    models, tmp_path, capsys
+):
+    import json
+
+    from frabs.cli import main
+    from frabs.experiments import estimator_params
+
+    params = estimator_params.save({"sigma": 0.7, "window": 2, "threshold": 0.42}, tmp_path / "p")
+    argv = ["simulate", "--scenario", "straight-brake", "--road", "snow", "--abs", "adaptive"]
+    argv += ["--models", *map(str, models), "--estimator-params", str(params), "--json"]
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["abs"] == "adaptive" and payload["wheel_lock"] is False
+
+    with pytest.raises(SystemExit) as exc:
+        main(["simulate", "--abs", "snow", "--estimator-params", str(params), "--json"])
+    assert exc.value.code != 0
+    assert "--estimator-params is for --abs adaptive" in capsys.readouterr().err
