@@ -121,3 +121,38 @@ def test_simulate_command_runs_the_adaptive_abs_with_tuned_msprt_parameters(
         main(["simulate", "--abs", "snow", "--estimator-params", str(params), "--json"])
     assert exc.value.code != 0
     assert "--estimator-params is for --abs adaptive" in capsys.readouterr().err
+
+
+def test_friction_steps_during_a_stop_never_lock_and_cost_at_most_5_percent(models):
+    """Issue #6 must-show 3, against the best fixed-beta ABS that does not lock (see
+    frabs.experiments.friction_steps for why a locking ABS is not the target)."""
+    from frabs.experiments import friction_steps
+
+    for row in friction_steps.run(models):
+        where = f"{row['v0_kmh']} km/h, {row['mu_before']} -> {row['mu_after']}"
+        assert row["adaptive_lock_s"] <= 0.1, where
+        assert row["adaptive_m"] <= 1.05 * row["best_safe_fixed_m"], where
+
+
+def test_adaptive_abs_stops_on_a_slippery_downhill(models):
+    """At a few m/s the sensor noise is a slip of the order of the ice beta's
+    lambda_max; the ABS must still hold the car (it once crept down the slope)."""
+    from frabs.abs.adaptive import adaptive_controller
+
+    raw, _ = scenarios.load_raw("straight-brake")
+    raw = dict(raw, parameters={}, initial_speed=19.6, abs="off")
+    raw["road"] = {"friction": 0.237, "slope": [[0, -0.053], [5000, -0.053]]}
+    raw["driver"] = {
+        "program": [
+            {"t": 0.0, "speed": 19.6},
+            {"t": 1.0, "speed": 19.6},
+            {"t": 1.0, "brake": 0.0},
+            {"t": 1.25, "brake": 0.72},
+            {"t": 60.0, "brake": 0.72},
+        ]
+    }
+    raw["stop"] = {"on_standstill": True, "hold_s": 0.2}
+    scen = scenarios.resolve(raw, "slippery downhill")
+    for seed in range(8):
+        run = simulate(scen, controller=adaptive_controller(CAR, models), seed=seed)
+        assert run.events[0].stopped and run.braking_distance_m < 130.0, seed

@@ -13,7 +13,7 @@ from frabs.abs import params as abs_params
 from frabs.abs.controller import AS, abs_step, pack
 from frabs.abs.fsm import HOLD_HIGH, HOLD_LOW, LOWER, RAISE, fsm_step
 from frabs.abs.manifold import axle_manifolds, manifold
-from frabs.abs.slip import braking_slip, reference_step
+from frabs.abs.slip import SLIP_TOLERANCE, braking_slip, reference_step
 from frabs.errors import FrabsError
 from frabs.vehicle.measurements import N_MEAS, Meas
 from frabs.vehicle.params import G, VehicleParams
@@ -141,7 +141,10 @@ def test_oracle_picks_the_nearest_road_class():
 
 
 def test_slip_and_reference():
-    assert braking_slip(50.0, 0.3, 20.0) == pytest.approx(0.25)
+    # (v - omega r - dv_tol) / v: 20 m/s car, wheel at 15 m/s
+    assert braking_slip(50.0, 0.3, 20.0) == pytest.approx((5.0 - SLIP_TOLERANCE) / 20.0)
+    # sensor-noise band: a speed difference within it is no slip, at any speed
+    assert braking_slip((3.0 - 0.9 * SLIP_TOLERANCE) / 0.3, 0.3, 3.0) == 0.0
     assert braking_slip(80.0, 0.3, 20.0) == 0.0  # traction: not a braking slip
     assert np.isfinite(braking_slip(0.0, 0.3, 0.0))  # standstill: floored speed
     omegas = np.full(4, 19.0 / 0.3)

@@ -102,6 +102,9 @@ def _frame(distances: dict[str, list[float]], locks: dict[str, list[bool]] | Non
                     "mode": mode,
                     "distance_m": d,
                     "wheel_lock": (locks or {}).get(mode, [False] * len(values))[i],
+                    "longest_lock_s": 0.2
+                    if (locks or {}).get(mode, [False] * len(values))[i]
+                    else 0.0,
                     "stopped": True,
                     "eps": 0.9,
                     "max_slip": 0.2,

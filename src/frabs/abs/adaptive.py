@@ -52,7 +52,9 @@ class AV(IntEnum):
     HARD = 1  # 1 while a hard braking lasts
     SPARE = 2  # [s] how long the front wheels have held T_bmax with grip to spare
     HOLD = 3  # [s] left during which the selection settles (the estimator may not move it)
-    N = 4
+    PROBED = 4  # model the last probe stepped up to in this braking (-1: none)
+    BLOCKED = 5  # model a failed probe fell back to: no more probing from it (-1: none)
+    N = 6
 
 
 #: A brake pedal above this is a hard braking; each one starts from the START model.
@@ -72,6 +74,19 @@ def _select(p, s_abs, s_est, model):
     s_abs[AS.SELECTED] = p[AH.BETA_OF + model]
 
 
+@nb.njit(cache=True, inline="always")
+def _below(p, q, low, high):
+    """Whether model ``low`` is of a lower road class than model ``high``."""
+    j = low
+    for _ in range(q):
+        j = int(p[AH.BETA_OF + q + j])
+        if j < 0:
+            return False
+        if j == high:
+            return True
+    return False
+
+
 @nb.njit(cache=True)
 def adaptive_step(p, s, meas, requested, command, flags):
     """One 1 ms step: the estimator every Ts, the ABS with the selected beta every step.
@@ -83,7 +98,10 @@ def adaptive_step(p, s, meas, requested, command, flags):
       reaching lambda_max) although the driver asks for more, the road gives more
       grip than the beta uses (a beta too low caps the deceleration at what its own model predicts,
       so the estimator alone would never see it): step to the next road class up and
-      keep the estimator from stepping down again for PROBE_HOLD.
+      keep the estimator from stepping down again for PROBE_HOLD. When the estimator
+      then steps back down, the probe failed: no more probing from that class in
+      this braking (on a road between two classes the loop would otherwise
+      oscillate between them, losing grip at each excursion).
     """
     q = int(p[AH.Q])
     pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
@@ -93,9 +111,12 @@ def adaptive_step(p, s, meas, requested, command, flags):
     h = pa[AP.DT]
     count = int(s[AV.COUNT])
     hard = meas[Meas.BRAKE_PEDAL] > HARD_PEDAL
-    if hard and s[AV.HARD] == 0.0 and p[AH.START] >= 0.0:
-        _select(p, s_abs, s_est, int(p[AH.START]))
-        s[AV.HOLD] = p[AH.PROBE_HOLD]  # the pedal's rise is a transition too
+    if hard and s[AV.HARD] == 0.0:
+        s[AV.PROBED] = -1.0
+        s[AV.BLOCKED] = -1.0
+        if p[AH.START] >= 0.0:
+            _select(p, s_abs, s_est, int(p[AH.START]))
+            s[AV.HOLD] = p[AH.PROBE_HOLD]  # the pedal's rise is a transition too
     s[AV.HARD] = 1.0 if hard else 0.0
     if count > 0 and count % int(p[AH.STEPS_PER_TS]) == 0:
         before = int(s_est[ES.SELECTED])
@@ -112,6 +133,11 @@ def adaptive_step(p, s, meas, requested, command, flags):
             model = before
         elif model != before:
             s[AV.HOLD] = p[AH.PROBE_HOLD]
+            if before == int(s[AV.PROBED]) and _below(p, q, model, before):
+                # the estimator stepped down from the class a probe reached: the probe
+                # failed, and probing again from here would only repeat it
+                s[AV.BLOCKED] = model
+            s[AV.PROBED] = -1.0
         _select(p, s_abs, s_est, model)
     s[AV.COUNT] = count + 1
     s[AV.HOLD] = max(0.0, s[AV.HOLD] - h)
@@ -124,8 +150,10 @@ def adaptive_step(p, s, meas, requested, command, flags):
     s[AV.SPARE] = s[AV.SPARE] + h if spare else 0.0
     current = int(s_est[ES.SELECTED])
     up = int(p[AH.BETA_OF + q + current])
-    if p[AH.SPARE_TIME] > 0.0 and s[AV.SPARE] >= p[AH.SPARE_TIME] and up >= 0:
+    blocked = current == int(s[AV.BLOCKED])
+    if p[AH.SPARE_TIME] > 0.0 and s[AV.SPARE] >= p[AH.SPARE_TIME] and up >= 0 and not blocked:
         _select(p, s_abs, s_est, up)
+        s[AV.PROBED] = up
         s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
         s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
         s[AV.SPARE] = 0.0
@@ -219,4 +247,5 @@ def adaptive_controller(
     header[AH.BETA_OF + len(loaded) :] = up_of
     sa[AS.SELECTED] = betas[int(es[ES.SELECTED])]  # the estimator's initial choice
     state = np.concatenate([np.zeros(AV.N), sa, es])
+    state[AV.PROBED] = state[AV.BLOCKED] = -1.0
     return Controller(kind=CTRL_ADAPTIVE, params=np.concatenate([header, pa, ep]), state=state)

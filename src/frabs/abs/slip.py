@@ -1,7 +1,8 @@
 """Wheel slip for the ABS, and the vehicle-speed reference it needs.
 
-Braking slip lambda = (v - omega r) / v >= 0 (the magnitude of the ISO slip
-when braking). The vehicle speed v comes from one of two references:
+Braking slip lambda = (v - omega r - dv_tol) / v >= 0 (the magnitude of the ISO
+slip when braking, less a small speed band against sensor noise, see
+SLIP_TOLERANCE). The vehicle speed v comes from one of two references:
 
 * ``measured``: the vehicle-speed sensor, as the paper's ABS (Sec. V-A);
 * ``estimated``: a reference built from the wheel speeds and the
@@ -23,6 +24,16 @@ SOURCES = {"measured": SOURCE_MEASURED, "estimated": SOURCE_ESTIMATED}
 
 #: Below this speed [m/s] slip is computed as if the car moved at it (no division by ~0).
 SLIP_SPEED_FLOOR = 1.0
+#: Speed difference [m/s] the slip ignores: lambda = (v - omega r - dv_tol) / v. The
+#: measured speeds carry about 0.05 m/s of error (0.13 m/s white noise over the 10 ms
+#: mean, a per-run offset of 0.03 m/s, wheel-speed noise; SensorParams), which at a
+#: few m/s is a slip of 0.01-0.02 -- half the ice beta's lambda_max. Without the band
+#: the logic reads noise as slip at low speed and lowers the torque until the car
+#: creeps down a slope instead of stopping (found by the standard campaign). 0.1 m/s
+#: is about twice that error; production ABS likewise bound their slip thresholds
+#: by a wheel-speed difference (Bosch, Automotive Handbook, "Antilock braking
+#: system"; Burckhardt, Fahrwerktechnik: Radschlupf-Regelsysteme, 1993).
+SLIP_TOLERANCE = 0.1
 #: Pull of the estimated reference towards the fastest wheel while braking [1/s].
 REFERENCE_GAIN = 2.0
 #: Fastest rise of the reference while braking [m/s^2]: a wheel spinning back up after a
@@ -34,7 +45,7 @@ REFERENCE_MAX_RISE = 1.0
 def braking_slip(omega, radius, speed):
     """Braking slip magnitude of one wheel [-], zero in traction."""
     v = max(speed, SLIP_SPEED_FLOOR)
-    slip = (v - omega * radius) / v
+    slip = (v - omega * radius - SLIP_TOLERANCE) / v
     return slip if slip > 0.0 else 0.0
 
 

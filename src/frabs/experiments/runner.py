@@ -46,6 +46,7 @@ COLUMNS: dict[str, str] = {
     "stopped": "bool",  # the last event ended at standstill
     "max_slip": "float64",  # [-] largest braking slip above 15 km/h
     "wheel_lock": "bool",  # a braking slip passed 0.95 above 15 km/h
+    "longest_lock_s": "float64",  # [s] longest continuous lock above 15 km/h (R13-H: <= 0.1)
     "eps": "float64",  # [-] adhesion utilisation z / mu_peak, z = v0^2 / (2 g d) [g]
     "switches": "int64",  # changes of the ABS parameter set in use (adaptive, oracle)
     "max_lateral_m": "float64",  # [m] largest |y| (split-mu stops drift: no steering driver)
@@ -159,6 +160,7 @@ def run_one(item: dict[str, Any], scenario, mode: str, controller) -> dict[str, 
         "events": len(events),
         "max_slip": float(result.max_slip),
         "wheel_lock": bool(result.wheel_lock),
+        "longest_lock_s": float(result.longest_lock_s),
         "switches": _switches(tel["abs_beta"].to_numpy()),
         "max_lateral_m": float(np.abs(tel["y"].to_numpy()).max()) if len(tel) else 0.0,
         "max_yaw_rate": float(np.abs(tel["yaw_rate"].to_numpy()).max()) if len(tel) else 0.0,

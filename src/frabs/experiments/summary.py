@@ -32,6 +32,8 @@ from frabs.experiments.spec import FIXED_MODES
 TOLERANCE = 0.05
 #: ... in at least this share of the scenarios.
 REQUIRED_SHARE = 0.95
+#: Longest lock [s] UN ECE R13-H, Annex 6 allows above 15 km/h.
+R13H_LOCK_S = 0.1
 
 
 def _stats(values: np.ndarray) -> dict[str, float]:
@@ -92,6 +94,8 @@ def summarize(frame, modes: list[str] | tuple[str, ...] | None = None) -> dict[s
             "p95_distance_m": stats["p95"],
             "best_share": float(is_best[:, j].mean()) if len(d) else float("nan"),
             "locks": int(rows["wheel_lock"].sum()),
+            # UN ECE R13-H, Annex 6 forbids locks over 0.1 s above 15 km/h (brief ones allowed)
+            "locks_over_0.1s": int((rows["longest_lock_s"] > R13H_LOCK_S).sum()),
             "not_stopped": int((~rows["stopped"].astype(bool)).sum()),
             "mean_eps": float(eps.mean()) if eps.size else float("nan"),
             "p5_eps": float(np.percentile(eps, 5)) if eps.size else float("nan"),
@@ -116,6 +120,7 @@ def summarize(frame, modes: list[str] | tuple[str, ...] | None = None) -> dict[s
         a = out["adaptive"]
         checks = {
             "no_lock_anywhere": a["locks"] == 0,
+            "no_lock_over_0.1s": a["locks_over_0.1s"] == 0,
             "within_5pct_share": a["within_5pct_of_best_fixed"],
             "within_5pct_in_95pct": a["within_5pct_of_best_fixed"] >= REQUIRED_SHARE,
             "ahead_of_every_fixed_on_average": a["ahead_of_every_fixed_on_average"],
@@ -142,6 +147,7 @@ def table(summary: dict[str, Any]) -> list[list[str]]:
         "p95 [m]",
         "best",
         "locks",
+        "locks > 0.1 s",
         "eps",
         "<=5% best fixed",
     ]
@@ -156,6 +162,7 @@ def table(summary: dict[str, Any]) -> list[list[str]]:
                 f"{s['p95_distance_m']:.1f}",
                 f"{100 * s['best_share']:.0f} %",
                 str(s["locks"]),
+                str(s["locks_over_0.1s"]),
                 f"{s['mean_eps']:.2f}",
                 "" if within is None else f"{100 * within:.0f} %",
             ]

@@ -89,7 +89,7 @@ class Ev(IntEnum):
     END_T = 3  # [s]
     END_S = 4  # [m] odometer at the end
     MAX_SLIP = 5  # [-] largest braking slip above the lock speed
-    LOCKED = 6  # 1 if any braking slip passed 0.95 above the lock speed
+    LOCKED = 6  # 1 if any braking slip passed LOCK_SLIP above the lock speed
     STOPPED = 7  # 1 if the event ended at standstill (else by pedal release)
     START_X = 8  # [m] road position at the start
 
@@ -99,6 +99,10 @@ MAX_EVENTS = 32
 #: A braking event starts only above this true speed [m/s] (so the rocking of a
 #: stopped car under a held brake is not an event).
 EVENT_MIN_SPEED = 1.0
+#: A wheel is locked when its braking slip passes this above the lock speed (15 km/h,
+#: below which the brake regulations tolerate lock). ``wheel_lock`` counts any such
+#: instant (stricter than UN ECE R13-H, Annex 6, which allows brief periods of lock
+#: and forbids those over 0.1 s); the loop also times the longest continuous lock.
 LOCK_SLIP = 0.95
 
 
@@ -107,9 +111,10 @@ class Sm(IntEnum):
 
     STEPS = 0
     MAX_SLIP = 1  # largest braking slip (-kappa) above the lock speed
-    LOCKED = 2  # a braking slip passed 0.95 above the lock speed
+    LOCKED = 2  # a braking slip passed LOCK_SLIP above the lock speed
     EVENTS = 3
     ODOMETER = 4
+    LONGEST_LOCK = 5  # [s] longest run of a braking slip beyond LOCK_SLIP above the lock speed
 
 
 N_SUMMARY = len(Sm)
@@ -264,6 +269,8 @@ def run(
     odometer = 0.0
     max_slip = 0.0
     locked = 0.0
+    longest_lock = 0.0
+    lock_run = np.zeros(4)  # [s] how long each wheel has been beyond LOCK_SLIP
     n_events = 0
     in_event = False
     stop_at = -1
@@ -366,19 +373,24 @@ def run(
         k += 1
         # ---- slip statistics and braking events
         vx = x[S.VX]
-        if vx > lock_speed:
-            for i in range(4):
-                slip = -x[KAPPA0 + i]  # braking slip (traction spin is not the ABS's)
-                if slip > max_slip:
-                    max_slip = slip
-                if slip > LOCK_SLIP:
-                    locked = 1.0
-                if in_event:
-                    e = n_events - 1
-                    if slip > events[e, Ev.MAX_SLIP]:
-                        events[e, Ev.MAX_SLIP] = slip
-                    if slip > LOCK_SLIP:
-                        events[e, Ev.LOCKED] = 1.0
+        for i in range(4):
+            slip = -x[KAPPA0 + i]  # braking slip (traction spin is not the ABS's)
+            if vx <= lock_speed:
+                lock_run[i] = 0.0
+                continue
+            lock_run[i] = lock_run[i] + h if slip > LOCK_SLIP else 0.0
+            longest_lock = max(longest_lock, lock_run[i])
+            wheel_locked = slip > LOCK_SLIP
+            if slip > max_slip:
+                max_slip = slip
+            if wheel_locked:
+                locked = 1.0
+            if in_event:
+                e = n_events - 1
+                if slip > events[e, Ev.MAX_SLIP]:
+                    events[e, Ev.MAX_SLIP] = slip
+                if wheel_locked:
+                    events[e, Ev.LOCKED] = 1.0
         if (
             not in_event
             and brake_pedal >= event_pedal
@@ -436,6 +448,7 @@ def run(
     summary[Sm.STEPS] = k
     summary[Sm.MAX_SLIP] = max_slip
     summary[Sm.LOCKED] = locked
+    summary[Sm.LONGEST_LOCK] = longest_lock
     summary[Sm.EVENTS] = n_events
     summary[Sm.ODOMETER] = odometer
     if in_event:  # close an event still open at the end of the run

@@ -70,6 +70,7 @@ class SimResult:
     events: list[BrakingEvent]
     max_slip: float  # [-] largest braking slip (-kappa, any wheel) above 15 km/h
     wheel_lock: bool  # any braking slip passed 0.95 above 15 km/h
+    longest_lock_s: float  # [s] longest continuous lock above 15 km/h (R13-H allows <= 0.1)
     duration_s: float  # [s] simulated time
     wall_s: float  # [s] wall time of the compiled loop alone
     final_state: np.ndarray = field(repr=False)
@@ -248,6 +249,7 @@ def simulate(
         events=found,
         max_slip=float(summary[Sm.MAX_SLIP]),
         wheel_lock=bool(summary[Sm.LOCKED] > 0),
+        longest_lock_s=float(summary[Sm.LONGEST_LOCK]),
         duration_s=float(summary[Sm.STEPS]) * dt,
         wall_s=wall,
         final_state=x,
