@@ -2,30 +2,11 @@
 
 from __future__ import annotations
 
-import json
-
 import pandas as pd
 import pytest
 
+from cli_helpers import one_json, run_cli
 from frabs.abs import params as abs_params
-from frabs.cli import main
-
-
-def run_cli(capsys, *argv):
-    """Run the command in-process; return (exit code, stdout, stderr)."""
-    try:
-        main(list(argv))
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def one_json(text: str) -> dict:
-    lines = [line for line in text.splitlines() if line.strip()]
-    assert len(lines) == 1, f"expected one JSON line, got {text!r}"
-    return json.loads(lines[0])
 
 
 def test_campaign_json_contract_and_figure(capsys, tmp_path):

@@ -2,30 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 
 import pytest
 
-from frabs.cli import main
-
-
-def run_cli(capsys, *argv):
-    """Run the command in-process; return (exit code, stdout, stderr)."""
-    try:
-        main(list(argv))
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def one_json(text: str) -> dict:
-    lines = [line for line in text.splitlines() if line.strip()]
-    assert len(lines) == 1, f"expected one JSON line, got {text!r}"
-    return json.loads(lines[0])
+from cli_helpers import one_json, run_cli
 
 
 def test_version_and_help(capsys):

@@ -2,32 +2,15 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pandas as pd
 import pytest
 
+from cli_helpers import one_json
+from cli_helpers import run_cli as run
 from estimation_fixtures import drive_frame, relabel, road_models, unlabelled, with_ts
-from frabs.cli import main
 from frabs.estimation import estimate_log
 from frabs.telemetry import read_telemetry, write_telemetry
-
-
-def run(capsys, *argv):
-    try:
-        main([str(a) for a in argv])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def one_json(text: str) -> dict:
-    lines = [line for line in text.splitlines() if line.strip()]
-    assert len(lines) == 1, text
-    return json.loads(lines[0])
 
 
 @pytest.fixture(scope="module")

@@ -2,32 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 
 import pytest
 
-from frabs.cli import main
+from cli_helpers import one_json
+from cli_helpers import run_cli as run
 from frabs.msnn import load_model
 from frabs.telemetry import read_telemetry
 from test_msnn_helpers import write_log
-
-
-def run(capsys, *argv):
-    try:
-        main([str(a) for a in argv])
-        code = 0
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def one_json(text: str) -> dict:
-    lines = [line for line in text.splitlines() if line.strip()]
-    assert len(lines) == 1, text
-    return json.loads(lines[0])
 
 
 @pytest.fixture

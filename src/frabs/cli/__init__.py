@@ -1,6 +1,7 @@
 """The ``frabs`` command line. Each command lives in its own module."""
 
 import frabs.cli.campaign_cmds  # noqa: F401  (registers campaign, tune)
+import frabs.cli.deploy_cmds  # noqa: F401  (registers export, bench)
 import frabs.cli.est_cmds  # noqa: F401  (registers estimate)
 import frabs.cli.nn_cmds  # noqa: F401  (registers train, evaluate, grid-search)
 import frabs.cli.repro_cmds  # noqa: F401  (registers reproduce)

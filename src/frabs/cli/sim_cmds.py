@@ -49,7 +49,7 @@ def _mode(scenario) -> str:
     return abs_mode_of(scenario)
 
 
-def _abs_controller(scenario, params_file, models, estimator_file):
+def _abs_controller(scenario, params_file, models, estimator_file, runtime="python"):
     from frabs.abs import params as abs_params
     from frabs.abs.controller import abs_mode_of, make_controller
     from frabs.vehicle.params import VehicleParams
@@ -59,12 +59,22 @@ def _abs_controller(scenario, params_file, models, estimator_file):
         raise FrabsError("--models is for --abs adaptive")
     if estimator_file is not None and mode != "adaptive":
         raise FrabsError("--estimator-params is for --abs adaptive")
+    if runtime not in ("python", "c"):
+        raise FrabsError(f"unknown --controller '{runtime}' (use python or c)")
+    if runtime == "c" and mode != "adaptive":
+        raise FrabsError(
+            "--controller c runs the generated C of the adaptive ABS: use --abs adaptive"
+        )
     params = abs_params.load(params_file) if params_file is not None else None
     if mode == "adaptive":
         from frabs.abs.adaptive import adaptive_controller
         from frabs.experiments import estimator_params
 
         options = estimator_params.load(estimator_file) if estimator_file is not None else {}
+        if runtime == "c":
+            from frabs.deploy.c_runtime import c_controller
+
+            return c_controller(VehicleParams(), models or [], params, **options)
         return adaptive_controller(VehicleParams(), models or [], params, **options)
     return make_controller(mode, VehicleParams(), params)
 
@@ -101,6 +111,11 @@ def simulate(
     ),
     out: Path = typer.Option(None, "--out", help="Telemetry file to write (.csv or .parquet)."),
     seed: int = typer.Option(0, "--seed", help="Sensor-noise seed."),
+    runtime: str = typer.Option(
+        "python",
+        "--controller",
+        help="Runtime of --abs adaptive: python (numba) or c (the generated C, compiled with gcc).",
+    ),
     json_out: bool = JSON_OPTION,
 ) -> None:
     """Run a scenario on the simulated car and write its telemetry."""
@@ -134,7 +149,7 @@ def simulate(
         raw = dict(raw, abs=abs_mode)
         overrides.pop("abs")
     scen = scenarios.resolve(raw, source, **overrides)
-    controller = _abs_controller(scen, abs_params, models, estimator_params)
+    controller = _abs_controller(scen, abs_params, models, estimator_params, runtime)
     result = _run_with_progress(run, scen, seed=seed, controller=controller)
     if out is not None:
         write_telemetry(result.telemetry, out)
@@ -142,6 +157,7 @@ def simulate(
         "scenario": scen.name,
         "road": "profile" if friction is not None else scen.road_label,
         "abs": _mode(scen),
+        "controller": runtime,
         "seed": seed,
         "braking_distance_m": result.braking_distance_m,
         "brake_start_x_m": result.events[0].start_x if result.events else None,

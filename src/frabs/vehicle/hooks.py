@@ -16,10 +16,12 @@ import numpy as np
 
 from frabs.abs.adaptive import adaptive_step
 from frabs.abs.controller import abs_step
+from frabs.deploy.native import call_c_step
 
 CTRL_NONE = 0  # the brake torque follows the pedal
 CTRL_ABS = 1  # frabs.abs.controller: standard (fixed beta) or oracle ABS
 CTRL_ADAPTIVE = 2  # frabs.abs.adaptive: beta chosen online by the friction estimator
+CTRL_C = 3  # frabs.deploy: the generated C of the adaptive ABS (its address in params[0])
 
 
 @nb.njit(cache=True)
@@ -30,6 +32,9 @@ def controller_step(kind, params, state, meas, requested, command, flags):
         return
     if kind == CTRL_ADAPTIVE:
         adaptive_step(params, state, meas, requested, command, flags)
+        return
+    if kind == CTRL_C:
+        call_c_step(int(params[0]), state, meas, requested, command, flags)
         return
     for i in range(4):
         command[i] = requested[i]

@@ -1,0 +1,181 @@
+"""``frabs export`` (ONNX graph of a net, or generated C of the whole stack) and ``frabs bench``.
+
+onnx, onnxruntime, torch and the compiler are only touched inside the
+commands, so ``frabs --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from frabs.cli._app import JSON_OPTION, app, emit
+from frabs.errors import FrabsError
+
+FORMATS = ("onnx", "c")
+_MODELS_HELP = "Road model directories for --format c: --models DRY WET SNOW ICE."
+
+
+def _model_dirs(models: list[Path]) -> list[Path]:
+    for path in models:
+        if not path.is_dir():
+            raise FrabsError(f"{path}: no such model directory")
+    return list(models)
+
+
+def _stack_options(abs_params: Path | None, estimator_params: Path | None):
+    """The ABS table and the estimator options of the adaptive stack."""
+    from frabs.abs import params as abs_table
+    from frabs.experiments import estimator_params as est
+
+    params = abs_table.load(abs_params) if abs_params is not None else None
+    options = est.load(estimator_params) if estimator_params is not None else {}
+    return params, options
+
+
+def _export_onnx(model: Path, out: Path, seed: int) -> dict:
+    from frabs.deploy.onnx_export import export_onnx
+
+    (path,) = _model_dirs([model])
+    return export_onnx(path, out, seed=seed)
+
+
+def _export_c(models: list[Path], out: Path, params, options: dict) -> dict:
+    from frabs.deploy.c_codegen import HEADER_NAME, SOURCE_NAME, generate_c
+
+    source = generate_c(_model_dirs(models), params, **options)
+    paths = source.write(out)
+    info = source.info
+    return {
+        "path": str(out),
+        "format": "c",
+        "files": [str(p) for p in paths],
+        "bytes": {p.name: p.stat().st_size for p in paths},
+        "sha256": source.digest,
+        "q": info["q"],
+        "roads": info["roads"],
+        "archs": info["archs"],
+        "method": info["method"],
+        "ts_s": info["ts_s"],
+        "dt_s": info["dt_s"],
+        "steps_per_ts": info["steps_per_ts"],
+        "param_doubles": info["param_doubles"],
+        "state_doubles": info["state_doubles"],
+        "api": ["frabs_init", "frabs_step", "frabs_step_meas", "frabs_road"],
+        "build": f"cc -std=c99 -O2 -c {SOURCE_NAME}  (with {HEADER_NAME}; link with -lm)",
+    }
+
+
+@app.command("export")
+def export_cmd(
+    model: Path = typer.Option(None, "--model", help="Model directory for --format onnx."),
+    models: list[Path] = typer.Option(None, "--models", help=_MODELS_HELP, show_default=False),
+    fmt: str = typer.Option(None, "--format", help="onnx (one net) or c (the whole stack)."),
+    out: Path = typer.Option(None, "--out", help="F.onnx (onnx) or a directory (c)."),
+    abs_params: Path = typer.Option(
+        None, "--abs-params", help="ABS parameter file for --format c (default: the tuned table)."
+    ),
+    estimator_params: Path = typer.Option(
+        None, "--estimator-params", help="MSPRT parameter file for --format c (frabs tune)."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of the ONNX parity check's inputs."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Export a trained net as ONNX, or the adaptive ABS with its nets as generated C99."""
+    if fmt is None:
+        raise FrabsError("missing option --format (use onnx or c)")
+    fmt = fmt.lower()
+    if fmt not in FORMATS:
+        raise FrabsError(f"unknown --format '{fmt}' (use onnx or c)")
+    if out is None:
+        raise FrabsError("missing option --out")
+    if fmt == "onnx":
+        if models:
+            raise FrabsError("--format onnx exports one net: give --model DIR, not --models")
+        if model is None:
+            raise FrabsError("missing option --model: the model directory to export")
+        if abs_params is not None or estimator_params is not None:
+            raise FrabsError("--abs-params and --estimator-params are for --format c")
+        payload = _export_onnx(model, out, seed)
+
+        def show() -> None:
+            typer.echo(
+                f"wrote {payload['path']}: {payload['arch']} ({payload['nodes']} nodes, "
+                f"{payload['bytes']} bytes); onnxruntime vs PyTorch max |diff| "
+                f"{payload['parity_max_abs']:.2g} m/s^2"
+            )
+
+    else:
+        if model is not None:
+            raise FrabsError("--format c exports the whole stack: give --models DRY WET SNOW ICE")
+        if not models:
+            raise FrabsError("missing option --models: the road model directories")
+        if out.exists() and not out.is_dir():
+            raise FrabsError(f"--out {out}: exists and is not a directory")
+        params, options = _stack_options(abs_params, estimator_params)
+        payload = _export_c(models, out, params, options)
+
+        def show() -> None:
+            typer.echo(
+                f"wrote {', '.join(payload['files'])}: {payload['q']} road models "
+                f"({', '.join(payload['roads'])}), MSPRT and the four-state ABS"
+            )
+
+    emit(payload, as_json=json_out, summary=show)
+
+
+@app.command("bench")
+def bench_cmd(
+    models: list[Path] = typer.Option(
+        None,
+        "--models",
+        help="Road model directories: --models DRY WET SNOW ICE.",
+        show_default=False,
+    ),
+    abs_params: Path = typer.Option(
+        None, "--abs-params", help="ABS parameter file (default: the tuned table)."
+    ),
+    estimator_params: Path = typer.Option(
+        None, "--estimator-params", help="MSPRT parameter file (frabs tune)."
+    ),
+    steps: int = typer.Option(500, "--steps", help="Full steps timed for PyTorch and ONNX."),
+    passes: int = typer.Option(5, "--passes", help="Replays of the drive for the C timing."),
+    seed: int = typer.Option(0, "--seed", help="Sensor-noise seed of the recorded drive."),
+    json_out: bool = JSON_OPTION,
+) -> None:
+    """Latency of one full step (Q nets + MSPRT + four ABS FSMs) in PyTorch, ONNX, numba, C."""
+    if not models:
+        raise FrabsError("missing option --models: the road model directories")
+    if steps < 1 or steps > 100000:
+        raise FrabsError(f"--steps must be in 1..100000, got {steps}")
+    if passes < 1 or passes > 100:
+        raise FrabsError(f"--passes must be in 1..100, got {passes}")
+    from frabs.deploy.bench import run_bench
+    from frabs.progress import status
+
+    params, options = _stack_options(abs_params, estimator_params)
+    with status("recording the test drive and timing the four runtimes"):
+        payload = run_bench(
+            _model_dirs(models), params, steps=steps, passes=passes, seed=seed, **options
+        )
+
+    def show() -> None:
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(title=f"One full step: {payload['q']} nets + MSPRT + 4 ABS FSMs (median)")
+        for name in ("runtime", "µs per step", "what"):
+            table.add_column(name)
+        rows = (
+            ("PyTorch eager", payload["step_us_torch"], "the nets only"),
+            ("onnxruntime", payload["step_us_onnx"], "the nets only"),
+            ("numba from Python", payload["step_us_python"], "full step"),
+            ("generated C", payload["step_us_c"], "full step, timed in C"),
+            ("paper, C++", payload["paper_us_one_net"], "one net"),
+        )
+        for name, value, what in rows:
+            table.add_row(name, f"{value:.2f}", what)
+        Console().print(table)
+
+    emit(payload, as_json=json_out, summary=show)

@@ -1,0 +1,127 @@
+import frabs._jit  # noqa: F401, I001  (first: numba cache keyed by the package source)
+import dataclasses
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+from frabs.vehicle.hooks import controller_step
+from frabs.vehicle.measurements import N_MEAS, Meas
+
+__doc__ = """Recorded controller inputs, and any loop controller replayed over them.
+
+:func:`record` runs a scenario with the readings logged at every 1 ms step
+(the log rate raised to the loop's), so that the log rows are exactly the
+readings the controller saw; :func:`replay` runs any controller of the loop
+(Python, numba or the generated C) over such rows, open loop, through the
+loop's own hook :func:`frabs.vehicle.hooks.controller_step`.
+"""
+
+#: Telemetry column of each reading of :class:`Meas`.
+MEAS_COLUMNS = {
+    Meas.TIME: "time",
+    Meas.SPEED: "speed",
+    Meas.ACC: "acc",
+    Meas.OMEGA_FL: "omega_fl",
+    Meas.OMEGA_FR: "omega_fr",
+    Meas.OMEGA_RL: "omega_rl",
+    Meas.OMEGA_RR: "omega_rr",
+    Meas.BRAKE_PEDAL: "brake_pedal",
+    Meas.MOTOR_TORQUE: "motor_torque",
+    Meas.SLOPE: "slope",
+    Meas.TRUE_MU: "mu",
+    Meas.GAS_PEDAL: "gas_pedal",
+}
+
+
+class Recording(NamedTuple):
+    """Controller inputs at every loop step.
+
+    Attributes
+    ----------
+    meas : ndarray, shape (rows, N_MEAS)
+        Readings (:class:`Meas`); the wheel speeds are the logged ones.
+    requested : ndarray, shape (rows, 4)
+        The driver's brake torque per wheel [N m]: the logged brake pedal times
+        the car's maximum torques.
+    result : SimResult
+        The run they come from.
+    """
+
+    meas: np.ndarray
+    requested: np.ndarray
+    result: object
+
+
+def inputs_from_telemetry(frame, vehicle=None) -> tuple[np.ndarray, np.ndarray]:
+    """Readings and requested torques from telemetry rows (columns of :data:`MEAS_COLUMNS`)."""
+    from frabs.vehicle.params import VehicleParams
+
+    vehicle = vehicle or VehicleParams()
+    meas = np.zeros((len(frame), N_MEAS))
+    for index, column in MEAS_COLUMNS.items():
+        meas[:, index] = frame[column].to_numpy(dtype=np.float64)
+    gains = np.array([vehicle.brake_torque_max_front] * 2 + [vehicle.brake_torque_max_rear] * 2)
+    requested = meas[:, Meas.BRAKE_PEDAL, None] * gains[None, :]
+    return meas, np.ascontiguousarray(requested)
+
+
+def record(scenario, controller=None, *, vehicle=None, seed: int = 0) -> Recording:
+    """Simulate ``scenario`` logging every loop step; the controller inputs of every step."""
+    from frabs.vehicle.params import VehicleParams
+    from frabs.vehicle.simulator import DEFAULT_DT, simulate
+
+    vehicle = vehicle or VehicleParams()
+    every_step = dataclasses.replace(scenario, log_rate_hz=1.0 / DEFAULT_DT)
+    result = simulate(every_step, vehicle, controller=controller, seed=seed)
+    meas, requested = inputs_from_telemetry(result.telemetry, vehicle)
+    return Recording(meas, requested, result)
+
+
+@nb.njit(cache=True)
+def _replay(kind, params, state, meas, requested, out):
+    command = np.zeros(4)
+    flags = np.zeros(5)
+    for k in range(meas.shape[0]):
+        controller_step(kind, params, state, meas[k], requested[k], command, flags)
+        for i in range(4):
+            out[k, i] = command[i]
+        for i in range(5):
+            out[k, 4 + i] = flags[i]
+
+
+#: Columns of :func:`replay`'s output: the command, then the loop's flags.
+COLUMNS = (
+    "torque_fl",
+    "torque_fr",
+    "torque_rl",
+    "torque_rr",
+    "abs_front",
+    "abs_rear",
+    "beta",
+    "selected",
+    "mu_hat",
+)
+
+
+def replay(controller, meas: np.ndarray, requested: np.ndarray) -> np.ndarray:
+    """Run a loop controller over recorded rows, open loop, from its initial state.
+
+    Parameters
+    ----------
+    controller : Controller
+        Any controller of :mod:`frabs.vehicle.simulator` (its state is copied).
+    meas, requested : ndarray
+        As in :class:`Recording`.
+
+    Returns
+    -------
+    ndarray, shape (rows, 9)
+        Columns :data:`COLUMNS`: brake torques [N m] and flags after each step.
+    """
+    meas = np.ascontiguousarray(meas, dtype=np.float64)
+    requested = np.ascontiguousarray(requested, dtype=np.float64)
+    out = np.zeros((meas.shape[0], len(COLUMNS)))
+    state = np.array(controller.state, dtype=np.float64, copy=True)
+    _replay(int(controller.kind), controller.params, state, meas, requested, out)
+    return out

@@ -1,0 +1,58 @@
+"""Road models and a recorded drive for the deployment tests (built once per session, seeded).
+
+Four ``msnn`` road models trained for 20 epochs on the simulated training drives
+(only parity matters here, not accuracy), and the ``test`` drive run in closed loop
+with the adaptive ABS on them, its controller inputs logged at every 1 ms step.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from functools import cache
+from pathlib import Path
+
+ROADS = ("dry", "wet", "snow", "ice")
+
+
+def require_gcc() -> str:
+    """The C compiler; the deployment tests fail (they do not skip) without one."""
+    path = shutil.which("gcc")
+    assert path is not None, "gcc is needed to test the generated C (install gcc)"
+    subprocess.run([path, "--version"], check=True, capture_output=True)
+    return path
+
+
+@cache
+def road_model_dirs(root: str) -> tuple[Path, ...]:
+    """Four road models trained on the simulated training drives, saved under ``root``."""
+    from frabs import scenarios
+    from frabs.experiments.msnn_benchmark import nominal_of
+    from frabs.msnn import train
+    from frabs.telemetry import Telemetry, validate_frame
+    from frabs.vehicle.simulator import simulate
+
+    dirs = []
+    for i, road in enumerate(ROADS):
+        frame = simulate(scenarios.load("training", road=road), seed=i).telemetry
+        drive = Telemetry(validate_frame(frame, f"training/{road}"), f"training/{road}")
+        result = train(drive, "msnn", road=road, epochs=20, seed=0, nominal=nominal_of())
+        dirs.append(result.model.save(Path(root) / road))
+    return tuple(dirs)
+
+
+@cache
+def recorded_drive(root: str):
+    """The test drive with the (Python) adaptive ABS on :func:`road_model_dirs`, every step."""
+    from frabs import scenarios
+    from frabs.abs.adaptive import adaptive_controller
+    from frabs.deploy.replay import record
+    from frabs.vehicle.params import VehicleParams
+
+    controller = adaptive_controller(VehicleParams(), road_model_dirs(root))
+    return record(scenarios.load("test"), controller, seed=0)
+
+
+def session_root(tmp_path_factory) -> str:
+    """One directory for the whole session (shared by every deploy test module)."""
+    return str(tmp_path_factory.getbasetemp() / "deploy-models")
