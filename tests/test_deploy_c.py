@@ -50,6 +50,19 @@ def stack(gcc, models):
     return CStack.build(models)
 
 
+def compile_object(gcc, directory, name: str) -> tuple[set[str], set[str]]:
+    """Compile ``name`` strictly (and pedantic) to an object: its undefined and exported
+    symbols."""
+    obj = directory / (name.removesuffix(".c") + ".o")
+    flags = [*STRICT_FLAGS, "-pedantic-errors", "-c", name, "-o", str(obj)]
+    subprocess.run([gcc, *flags], cwd=directory, check=True, capture_output=True)
+    nm = ["nm", "-u", str(obj)]
+    undefined = set(subprocess.run(nm, capture_output=True, text=True, check=True).stdout.split())
+    nm = ["nm", "-g", "--defined-only", str(obj)]
+    defined = subprocess.run(nm, capture_output=True, text=True, check=True).stdout
+    return undefined - {"U"}, {line.split()[-1] for line in defined.splitlines()}
+
+
 def assert_parity(python: np.ndarray, c: np.ndarray) -> None:
     """The issue's criterion: identical selection and beta, torques within 1e-4 relative."""
     assert np.array_equal(c[:, SELECTED], python[:, SELECTED])
@@ -68,15 +81,8 @@ def test_generated_files_are_self_contained_c99(gcc, models, tmp_path):
     assert "#include" not in source.header
     for word in ("malloc", "calloc", "realloc", "free(", "static double s_", "printf"):
         assert word not in code
-    obj = tmp_path / "frabs_abs.o"
-    flags = [*STRICT_FLAGS, "-pedantic-errors", "-c", "frabs_abs.c", "-o", str(obj)]
-    subprocess.run([gcc, *flags], cwd=tmp_path, check=True, capture_output=True)
-    undefined = subprocess.run(["nm", "-u", str(obj)], capture_output=True, text=True, check=True)
-    assert set(undefined.stdout.split()) - {"U"} <= LIBM
-    defined = subprocess.run(
-        ["nm", "-g", "--defined-only", str(obj)], capture_output=True, text=True
-    )
-    exported = {line.split()[-1] for line in defined.stdout.splitlines()}
+    undefined, exported = compile_object(gcc, tmp_path, "frabs_abs.c")
+    assert undefined <= LIBM
     assert exported == {"frabs_init", "frabs_step", "frabs_step_meas", "frabs_road"}
     # the weights are constants of the file, the state a caller-owned struct
     assert "static const double P[" in code and "static const double S0[" in code
@@ -251,3 +257,47 @@ def test_c_strings_and_comments_are_escaped(gcc, tmp_path):
     subprocess.run(
         [gcc, *STRICT_FLAGS, "-c", "frabs_abs.c"], cwd=tmp_path, check=True, capture_output=True
     )
+
+
+@pytest.mark.parametrize("arch", ["msnn", "msnn-fl", "msnn18", "gpnn"])
+def test_one_net_c_matches_the_model_and_is_self_contained(gcc, arch, tmp_path):
+    from frabs.deploy.c_codegen import generate_net_c
+    from frabs.deploy.c_runtime import CNet
+    from frabs.deploy.onnx_export import random_windows
+
+    model = relabel(base_model(arch), "snow")
+    source = generate_net_c(model)
+    assert sorted(source.files) == ["frabs_net.c", "frabs_net.h"]
+    source.write(tmp_path)
+    undefined, exported = compile_object(gcc, tmp_path, "frabs_net.c")
+    assert undefined <= LIBM
+    assert exported == {"frabs_net_predict", "frabs_net_road"}
+    net = CNet(source)
+    assert net.road == "snow" and net.n == model.config.n
+    win = random_windows(model.config, 300, seed=2)
+    expected = model.predict_windows(win.pb, win.te, win.v, win.theta)
+    np.testing.assert_allclose(
+        net.predict_windows(win.pb, win.te, win.v, win.theta), expected, rtol=1e-12, atol=1e-12
+    )
+    # a non-finite input anywhere gives NAN, never a partial sum
+    pb, te = win.pb[0].copy(), win.te[0].copy()
+    assert math.isfinite(net.predict(pb, te, 10.0, 0.0))
+    pb[3] = math.nan
+    assert math.isnan(net.predict(pb, te, 10.0, 0.0))
+    assert math.isnan(net.predict(win.pb[0], te * math.inf, 10.0, 0.0))
+    assert math.isnan(net.predict(win.pb[0], win.te[0], math.nan, 0.0))
+    assert math.isnan(net.predict(win.pb[0], win.te[0], 10.0, -math.inf))
+
+
+def test_export_one_net_as_c_cli(gcc, tmp_path, capsys):
+    from cli_helpers import one_json, run_cli
+
+    model_dir = relabel(base_model("msnn"), "ice").save(tmp_path / "ice")
+    out = tmp_path / "net"
+    code, stdout, _ = run_cli(
+        capsys, "export", "--model", model_dir, "--format", "c", "--out", out, "--json"
+    )
+    assert code == 0
+    data = one_json(stdout)
+    assert data["path"] == str(out) and data["road"] == "ice" and data["arch"] == "msnn"
+    assert sorted(p.name for p in out.iterdir()) == ["frabs_net.c", "frabs_net.h"]

@@ -114,7 +114,7 @@ def test_cli_export_onnx_json(nets, tmp_path, capsys):
         (["--format", "onnx", "--model", "missing", "--out", "x.onnx"], "no such model directory"),
         (["--format", "onnx", "--model", "FOREIGN", "--out", "x.onnx"], "model.json"),
         (["--format", "onnx", "--model", "MODEL", "--out", "x.txt"], "use a .onnx file"),
-        (["--format", "c", "--model", "MODEL", "--out", "cdir"], "--models"),
+        (["--format", "c", "--model", "MODEL", "--models", "MODEL", "--out", "c"], "not both"),
     ],
 )
 def test_cli_export_bad_input_is_one_line(nets, tmp_path, capsys, monkeypatch, args, message):

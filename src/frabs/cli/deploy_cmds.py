@@ -41,18 +41,47 @@ def _export_onnx(model: Path, out: Path, seed: int) -> dict:
     return export_onnx(path, out, seed=seed)
 
 
-def _export_c(models: list[Path], out: Path, params, options: dict) -> dict:
-    from frabs.deploy.c_codegen import HEADER_NAME, SOURCE_NAME, generate_c
+def _check_out_dir(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise FrabsError(f"--out {out}: exists and is not a directory")
 
-    source = generate_c(_model_dirs(models), params, **options)
+
+def _written(source, out: Path) -> dict:
     paths = source.write(out)
-    info = source.info
     return {
         "path": str(out),
         "format": "c",
         "files": [str(p) for p in paths],
         "bytes": {p.name: p.stat().st_size for p in paths},
         "sha256": source.digest,
+    }
+
+
+def _export_net_c(model: Path, out: Path) -> dict:
+    from frabs.deploy.c_codegen import generate_net_c
+
+    (path,) = _model_dirs([model])
+    source = generate_net_c(path)
+    info = source.info
+    return {
+        **_written(source, out),
+        "arch": info["arch"],
+        "road": info["road"],
+        "n": info["n"],
+        "ts_s": info["ts_s"],
+        "param_doubles": info["param_doubles"],
+        "api": ["frabs_net_predict", "frabs_net_road"],
+        "build": f"cc -std=c99 -O2 -c {source.source_name}  (link with -lm)",
+    }
+
+
+def _export_c(models: list[Path], out: Path, params, options: dict) -> dict:
+    from frabs.deploy.c_codegen import generate_c
+
+    source = generate_c(_model_dirs(models), params, **options)
+    info = source.info
+    return {
+        **_written(source, out),
         "q": info["q"],
         "roads": info["roads"],
         "archs": info["archs"],
@@ -63,15 +92,15 @@ def _export_c(models: list[Path], out: Path, params, options: dict) -> dict:
         "param_doubles": info["param_doubles"],
         "state_doubles": info["state_doubles"],
         "api": ["frabs_init", "frabs_step", "frabs_step_meas", "frabs_road"],
-        "build": f"cc -std=c99 -O2 -c {SOURCE_NAME}  (with {HEADER_NAME}; link with -lm)",
+        "build": f"cc -std=c99 -O2 -c {source.source_name}  (link with -lm)",
     }
 
 
 @app.command("export")
 def export_cmd(
-    model: Path = typer.Option(None, "--model", help="Model directory for --format onnx."),
+    model: Path = typer.Option(None, "--model", help="One net's model directory (onnx or c)."),
     models: list[Path] = typer.Option(None, "--models", help=_MODELS_HELP, show_default=False),
-    fmt: str = typer.Option(None, "--format", help="onnx (one net) or c (the whole stack)."),
+    fmt: str = typer.Option(None, "--format", help="onnx (one net) or c (one net, or the stack)."),
     out: Path = typer.Option(None, "--out", help="F.onnx (onnx) or a directory (c)."),
     abs_params: Path = typer.Option(
         None, "--abs-params", help="ABS parameter file for --format c (default: the tuned table)."
@@ -82,7 +111,7 @@ def export_cmd(
     seed: int = typer.Option(0, "--seed", help="Seed of the ONNX parity check's inputs."),
     json_out: bool = JSON_OPTION,
 ) -> None:
-    """Export a trained net as ONNX, or the adaptive ABS with its nets as generated C99."""
+    """Export a trained net as ONNX or C99, or the adaptive ABS with its nets as C99."""
     if fmt is None:
         raise FrabsError("missing option --format (use onnx or c)")
     fmt = fmt.lower()
@@ -106,13 +135,24 @@ def export_cmd(
                 f"{payload['parity_max_abs']:.2g} m/s^2"
             )
 
+    elif model is not None:
+        if models:
+            raise FrabsError("give --model DIR (one net) or --models DRY WET SNOW ICE, not both")
+        if abs_params is not None or estimator_params is not None:
+            raise FrabsError("--abs-params and --estimator-params are for --models (whole stack)")
+        _check_out_dir(out)
+        payload = _export_net_c(model, out)
+
+        def show() -> None:
+            typer.echo(
+                f"wrote {', '.join(payload['files'])}: {payload['arch']} road model "
+                f"'{payload['road']}', frabs_net_predict"
+            )
+
     else:
-        if model is not None:
-            raise FrabsError("--format c exports the whole stack: give --models DRY WET SNOW ICE")
         if not models:
-            raise FrabsError("missing option --models: the road model directories")
-        if out.exists() and not out.is_dir():
-            raise FrabsError(f"--out {out}: exists and is not a directory")
+            raise FrabsError("missing option --models (whole stack) or --model (one net)")
+        _check_out_dir(out)
         params, options = _stack_options(abs_params, estimator_params)
         payload = _export_c(models, out, params, options)
 

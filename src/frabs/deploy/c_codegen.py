@@ -29,6 +29,8 @@ from frabs.errors import FrabsError
 
 HEADER_NAME = "frabs_abs.h"
 SOURCE_NAME = "frabs_abs.c"
+NET_HEADER_NAME = "frabs_net.h"
+NET_SOURCE_NAME = "frabs_net.c"
 DRIVER_NAME = "driver.c"
 #: Doubles of the C state after the Python controller's state: 4 torques, 5 flags, 1 count.
 HELD_DOUBLES = 10
@@ -42,7 +44,8 @@ class CSource:
     Attributes
     ----------
     header, source : str
-        Text of ``frabs_abs.h`` and ``frabs_abs.c``.
+        Text of the header and the source (``frabs_abs.h``, ``frabs_abs.c`` for the whole
+        stack; ``frabs_net.h``, ``frabs_net.c`` for one net).
     info : dict
         ``q``, ``roads``, ``archs``, ``steps_per_ts``, ``ts_s``, ``dt_s``,
         ``param_doubles``, ``state_doubles`` (of ``frabs_state``) ...
@@ -55,11 +58,13 @@ class CSource:
     info: dict = field(hash=False)
     params: np.ndarray = field(repr=False, hash=False)
     state: np.ndarray = field(repr=False, hash=False)
+    header_name: str = HEADER_NAME
+    source_name: str = SOURCE_NAME
 
     @property
     def files(self) -> dict[str, str]:
         """File name -> text."""
-        return {HEADER_NAME: self.header, SOURCE_NAME: self.source}
+        return {self.header_name: self.header, self.source_name: self.source}
 
     @property
     def digest(self) -> str:
@@ -164,6 +169,101 @@ def _fill(text: str, values: dict[str, str]) -> str:
     return re.sub(r"@([A-Z0-9_]+)@", value, text)
 
 
+def _net_constants(models: Sequence, ring: int) -> tuple[list, list]:
+    """Integer and double constants the net kernels (``nets.c.in``) need."""
+    from frabs.estimation import layout, nets
+
+    centers = [
+        max(len(m.config.hyper.brake_centers_resolved), len(m.config.hyper.torque_centers_resolved))
+        for m in models
+        if m.config.arch in ("msnn", "msnn-fl")
+    ]
+    integers = [
+        ("ARCH_MSNN", layout.ARCH_MSNN),
+        ("ARCH_MSNN_FL", layout.ARCH_MSNN_FL),
+        ("ARCH_MSNN18", layout.ARCH_MSNN18),
+        ("ARCH_GPNN", layout.ARCH_GPNN),
+        ("FRABS_RING", ring),  # the longest window: the input ring buffers
+        ("FRABS_CENTERS", max(centers, default=1)),  # the most membership centers of a net
+    ]
+    doubles = [
+        ("FAR", nets._FAR, "virtual outer neighbours of the membership centers"),
+        ("LIMIT_X_MAX", nets._LIMIT_X_MAX, "demand-to-limit ratio clip (msnn-fl)"),
+    ]
+    return integers, doubles
+
+
+def _constants(integers: Sequence[tuple[str, int]], doubles: Sequence[tuple]) -> str:
+    """An enum of the integers and a ``#define`` (with its note) per double."""
+    defines = (f"#define {name} ({c_double(value)}) /* {note} */" for name, value, note in doubles)
+    return _enum("", integers) + "\n" + "\n".join(defines)
+
+
+def _model_line(model, info=None) -> str:
+    """One banner line: label, friction, architecture, window, Ts, source."""
+    cfg = model.config
+    label = info.label if info is not None else (cfg.road_name or "unlabelled")
+    mu = info.mu if info is not None else cfg.road_mu
+    friction = f" (mu = {mu:g})" if mu is not None else ""
+    source = info.source if info is not None else model.source
+    return f"{label}{friction}, {cfg.arch}, n = {cfg.n}, Ts = {cfg.Ts:g} s, from {source}"
+
+
+def generate_net_c(model) -> CSource:
+    """Generate the C of one trained network: ``frabs_net.h`` and ``frabs_net.c``.
+
+    Parameters
+    ----------
+    model : TrainedModel or model directory
+        Any architecture of :mod:`frabs.msnn`.
+
+    Returns
+    -------
+    CSource
+        ``frabs_net_predict(brake_pedal[n], motor_torque[n], speed, slope)``: the
+        acceleration [m/s^2], as ``TrainedModel.predict_windows``.
+    """
+    from frabs import __version__
+    from frabs.estimation.layout import NF
+    from frabs.estimation.pack import load_models, pack_net
+
+    (model,) = load_models([model])
+    cfg = model.config
+    block = pack_net(model, 0)
+    banner = " * " + _comment_safe("Road model: " + _model_line(model))
+    common = {"VERSION": __version__, "BANNER": banner}
+    header = _fill(template("frabs_net.h.in"), {**common, "N": str(cfg.n), "TS": c_double(cfg.Ts)})
+    integers, doubles = _net_constants([model], cfg.n)
+    source = _fill(
+        template("frabs_net.c.in"),
+        {
+            **common,
+            "ENUMS": _int_enum("NF_", NF),
+            "CONSTANTS": _constants(integers, doubles),
+            "PARAMS": _array("P", block, [(0, f"{cfg.arch} (NF header, then its arrays)")]),
+            "NET_KERNELS": template("nets.c.in"),
+            "ROAD": c_string(cfg.road_name or ""),
+        },
+    )
+    info = {
+        "arch": cfg.arch,
+        "road": cfg.road_name,
+        "n": cfg.n,
+        "ts_s": float(cfg.Ts),
+        "param_doubles": len(block),
+        "source": str(model.source),
+    }
+    return CSource(
+        header=header,
+        source=source,
+        info=info,
+        params=block,
+        state=np.zeros(0),
+        header_name=NET_HEADER_NAME,
+        source_name=NET_SOURCE_NAME,
+    )
+
+
 def generate_c(
     models: Sequence,
     params=None,
@@ -199,7 +299,7 @@ def generate_c(
     from frabs.abs.adaptive import AH, AV, adaptive_controller
     from frabs.abs.controller import AP, AS, RF
     from frabs.abs.params import load
-    from frabs.estimation import layout, nets
+    from frabs.estimation import layout
     from frabs.estimation.layout import EP, ES, MF, NF
     from frabs.estimation.pack import load_models, model_infos
     from frabs.vehicle.measurements import Meas
@@ -215,11 +315,6 @@ def generate_c(
     est_at = int(p[AH.EST_AT])
     ep = p[est_at : est_at + int(p[AH.EST_LEN])]
     q = len(loaded)
-    centers = [
-        max(len(m.config.hyper.brake_centers_resolved), len(m.config.hyper.torque_centers_resolved))
-        for m in loaded
-        if m.config.arch in ("msnn", "msnn-fl")
-    ]
     method = next(k for k, v in layout.METHODS.items() if v == int(ep[EP.METHOD]))
     sections = [(0, "adaptive header (AH)"), (int(p[AH.ABS_AT]), "ABS (AP), then one row per road")]
     for j, road in enumerate(params.roads):
@@ -234,8 +329,7 @@ def generate_c(
     banner = [
         f"Road models (Q = {q}), in selection order:",
         *(
-            f"  {i}: {info.label} (mu = {info.mu:g}), {m.config.arch}, n = {m.config.n}, "
-            f"Ts = {m.config.Ts:g} s, from {info.source}"
+            f"  {i}: {_model_line(m, info)}"
             for i, (m, info) in enumerate(zip(loaded, infos, strict=True))
         ),
         f"Estimator: {method}, sigma_e = {ep[EP.SIGMA]:g} m/s^2, N_s = {int(ep[EP.WINDOW])}, "
@@ -274,11 +368,9 @@ def generate_c(
             ("ES_", ES),
         )
     )
+    net_integers, net_doubles = _net_constants(loaded, int(ep[EP.RING]))
     integers = [
-        ("ARCH_MSNN", layout.ARCH_MSNN),
-        ("ARCH_MSNN_FL", layout.ARCH_MSNN_FL),
-        ("ARCH_MSNN18", layout.ARCH_MSNN18),
-        ("ARCH_GPNN", layout.ARCH_GPNN),
+        *net_integers,
         ("METHOD_WTA", layout.METHOD_WTA),
         ("METHOD_MSPRT", layout.METHOD_MSPRT),
         ("FLAG_INPUTS", layout.FLAG_INPUTS),
@@ -294,12 +386,9 @@ def generate_c(
         ("HOLD_HIGH", fsm.HOLD_HIGH),
         ("LOWER", fsm.LOWER),
         ("HOLD_LOW", fsm.HOLD_LOW),
-        ("FRABS_RING", int(ep[EP.RING])),  # the longest window: the input ring buffers
-        ("FRABS_CENTERS", max(centers, default=1)),  # the most membership centers of a net
     ]
     doubles = [
-        ("FAR", nets._FAR, "virtual outer neighbours of the membership centers"),
-        ("LIMIT_X_MAX", nets._LIMIT_X_MAX, "demand-to-limit ratio clip (msnn-fl)"),
+        *net_doubles,
         ("E", math.e, "Euler's number"),
         ("HARD_PEDAL", adaptive.HARD_PEDAL, "[-] a hard braking"),
         ("REQUEST_MIN", controller.REQUEST_MIN, "[N m] brake released below"),
@@ -309,13 +398,7 @@ def generate_c(
         ("REFERENCE_GAIN", slip.REFERENCE_GAIN, "[1/s] speed reference pull"),
         ("REFERENCE_MAX_RISE", slip.REFERENCE_MAX_RISE, "[m/s^2] speed reference rise"),
     ]
-    constants = (
-        _enum("", integers)
-        + "\n"
-        + "\n".join(
-            f"#define {name} ({c_double(value)}) /* {note} */" for name, value, note in doubles
-        )
-    )
+    constants = _constants(integers, doubles)
     labels = ", ".join(c_string(info.label) for info in infos)
     blocks = [int(ep[EP.MODELS + i * layout.MODEL_FIELDS + MF.NET]) for i in range(q)]
     cases = "\n".join(
@@ -336,6 +419,7 @@ def generate_c(
             **common,
             "ENUMS": enums,
             "CONSTANTS": constants,
+            "NET_KERNELS": template("nets.c.in"),
             "PARAMS": "/* P: the adaptive controller's parameters */\n" + _array("P", p, sections),
             "STATE0": "/* S0: its initial state */\n" + _array("S0", s0, state_sections),
             "ROADS": f"static const char *const ROADS[FRABS_Q] = {{{labels}}};",

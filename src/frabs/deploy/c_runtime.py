@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from frabs.deploy.c_codegen import DRIVER_NAME, SOURCE_NAME, CSource, template
+from frabs.deploy.c_codegen import DRIVER_NAME, CSource, template
 from frabs.deploy.replay import COLUMNS
 from frabs.errors import FrabsError
 
@@ -88,7 +88,7 @@ def compile_c(
         work = Path(tmp)
         for name, text in source.files.items():
             (work / name).write_text(text)
-        units = [SOURCE_NAME]
+        units = [source.source_name]
         if driver:
             (work / DRIVER_NAME).write_text(template(DRIVER_NAME))
             units.append(DRIVER_NAME)
@@ -102,16 +102,19 @@ def compile_c(
     return output
 
 
-def build_library(source: CSource, *, flags: Sequence[str] = ()) -> Path:
-    """The shared library of ``source`` + driver, compiled once per sources, flags and compiler."""
+def build_library(source: CSource, *, flags: Sequence[str] = (), driver: bool = True) -> Path:
+    """The shared library of ``source`` (+ the driver), compiled once per sources, flags and
+    compiler."""
     cc = compiler()
     digest = hashlib.sha256()
-    for part in (source.digest, template(DRIVER_NAME), " ".join((*STRICT_FLAGS, *flags))):
+    harness = template(DRIVER_NAME) if driver else ""
+    for part in (source.digest, harness, " ".join((*STRICT_FLAGS, *flags))):
         digest.update(part.encode() + b"\0")
     digest.update(_compiler_id(cc).encode())
-    path = cache_root() / digest.hexdigest()[:20] / "libfrabs_abs.so"
+    name = "lib" + source.source_name.removesuffix(".c") + ".so"
+    path = cache_root() / digest.hexdigest()[:20] / name
     if not path.exists():
-        compile_c(source, path, flags=flags, shared=True)
+        compile_c(source, path, flags=flags, shared=True, driver=driver)
     return path
 
 
@@ -262,6 +265,61 @@ class CStack:
             _ptr(meas), _ptr(requested), rows, passes, _ptr(ns), _ptr(summary)
         )
         return ns, float(summary[0]), float(summary[1])
+
+
+class CNet:
+    """The generated C of one net (:func:`frabs.deploy.c_codegen.generate_net_c`), compiled
+    and loaded.
+
+    Examples
+    --------
+    >>> net = CNet.build("m-ice")
+    >>> net.predict_windows(pb, te, v, theta)   # as TrainedModel.predict_windows
+    """
+
+    def __init__(self, source: CSource, *, flags: Sequence[str] = ()):
+        self.source = source
+        self.library = build_library(source, flags=flags, driver=False)
+        key = str(self.library.resolve())
+        if key not in _LIBRARIES:
+            lib = ctypes.CDLL(key)
+            lib.frabs_net_predict.argtypes = [
+                _DOUBLE_P,
+                _DOUBLE_P,
+                ctypes.c_double,
+                ctypes.c_double,
+            ]
+            lib.frabs_net_predict.restype = ctypes.c_double
+            lib.frabs_net_road.restype = ctypes.c_char_p
+            _LIBRARIES[key] = lib
+        self._lib = _LIBRARIES[key]
+        self.n = int(source.info["n"])
+
+    @classmethod
+    def build(cls, model) -> CNet:
+        """Generate, compile and load the C of ``model`` (a TrainedModel or a directory)."""
+        from frabs.deploy.c_codegen import generate_net_c
+
+        return cls(generate_net_c(model))
+
+    @property
+    def road(self) -> str:
+        """The model's road label, from the C library."""
+        return self._lib.frabs_net_road().decode()
+
+    def predict(self, brake_pedal, motor_torque, speed: float, slope: float) -> float:
+        """One ``frabs_net_predict`` call on windows of ``n`` samples [m/s^2]."""
+        pb = np.ascontiguousarray(brake_pedal, dtype=np.float64)
+        te = np.ascontiguousarray(motor_torque, dtype=np.float64)
+        if pb.shape != (self.n,) or te.shape != (self.n,):
+            raise FrabsError(f"the net's windows have {self.n} samples")
+        return float(self._lib.frabs_net_predict(_ptr(pb), _ptr(te), speed, slope))
+
+    def predict_windows(self, pb, te, v, theta) -> np.ndarray:
+        """Predictions for rows of windows, one C call per row."""
+        return np.array(
+            [self.predict(pb[k], te[k], v[k], theta[k]) for k in range(len(v))], dtype=np.float64
+        )
 
 
 def c_controller(vehicle, models, params=None, *, dt: float = 1e-3, **options):
