@@ -6,6 +6,9 @@ Public API (imported on first use, so ``import frabs.deploy`` stays light)
     A trained network as a clean ONNX graph (inputs ``brake_pedal``,
     ``motor_torque``, ``speed``, ``slope``; output ``acceleration``), checked
     with ``onnx.checker`` and against PyTorch through onnxruntime.
+``generate_net_c(model)`` -> ``CSource``, ``CNet.build(model)``
+    One net as C99 (``frabs_net.h``, ``frabs_net.c``: ``frabs_net_predict``), and
+    the same compiled and loaded.
 ``generate_c(models, params)`` -> ``CSource``
     Self-contained C99 (``frabs_abs.h``, ``frabs_abs.c``) of the Q nets, the
     MSPRT and the adaptive four-state ABS, the weights as constants.
@@ -29,6 +32,8 @@ _EXPORTS = {
     "export_onnx": "frabs.deploy.onnx_export",
     "CSource": "frabs.deploy.c_codegen",
     "generate_c": "frabs.deploy.c_codegen",
+    "generate_net_c": "frabs.deploy.c_codegen",
+    "CNet": "frabs.deploy.c_runtime",
     "CStack": "frabs.deploy.c_runtime",
     "c_controller": "frabs.deploy.c_runtime",
     "Recording": "frabs.deploy.replay",
