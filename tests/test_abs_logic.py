@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from frabs.abs import params as abs_params
 from frabs.abs.controller import AS, abs_step, pack
-from frabs.abs.fsm import HOLD_HIGH, HOLD_LOW, LOWER, RAISE, fsm_step
+from frabs.abs.fsm import HOLD_HIGH, HOLD_LOW, LOWER, RAISE, RECOVERY_SLIP_CAP, fsm_step
 from frabs.abs.manifold import axle_manifolds, manifold
 from frabs.abs.slip import SLIP_TOLERANCE, braking_slip, reference_step
 from frabs.errors import FrabsError
@@ -22,8 +22,9 @@ BETA = dict(t_max=2000.0, t_min=1000.0, slip_min=0.08, slip_max=0.15)
 RATE, H = 20000.0, 1e-3
 
 
-def run_fsm(slips, request=2600.0, q=RAISE, torque=0.0, beta=BETA):
+def run_fsm(slips, request=2600.0, q=RAISE, torque=0.0, beta=BETA, recovery=0.0):
     states, torques = [], []
+    previous = slips[0]
     for slip in slips:
         q, torque = fsm_step(
             q,
@@ -36,7 +37,12 @@ def run_fsm(slips, request=2600.0, q=RAISE, torque=0.0, beta=BETA):
             beta["slip_max"],
             RATE,
             H,
+            1.0,
+            0.0,
+            recovery,
+            (slip - previous) / H,
         )
+        previous = slip
         states.append(q)
         torques.append(torque)
     return np.array(states), np.array(torques)
@@ -67,6 +73,29 @@ def test_lowering_continues_below_t_min_while_the_slip_stays_high():
     states, torques = run_fsm([0.3] * 300, q=LOWER, torque=1500.0)
     assert torques[-1] == 0.0 or torques[-1] < 1000.0 - 100 * RATE * H
     assert (states == LOWER).all()
+
+
+def test_recovery_hold_stops_the_release_once_the_wheel_comes_back():
+    diving = list(np.linspace(0.16, 0.40, 20))  # slip rising at 12 /s: keep releasing
+    back = list(np.linspace(0.40, 0.16, 60))  # slip falling: the wheel recovers
+    _, paper = run_fsm(diving + back, q=LOWER, torque=1100.0)
+    _, held = run_fsm(diving + back, q=LOWER, torque=1100.0, recovery=RECOVERY_SLIP_CAP)
+    # while the wheel dives both release alike; once it turns back the paper's logic keeps
+    # lowering (the slip is still beyond lambda_max) and the recovery hold stops
+    np.testing.assert_array_equal(held[:20], paper[:20])
+    assert held[-1] == held[20] == pytest.approx(1100.0 - 20 * RATE * H)
+    assert paper[-1] < held[-1] - 25 * RATE * H
+    # above the cap only a falling slip holds: a slowly rising deep slip keeps releasing
+    creeping = list(0.65 + 1e-4 * np.arange(100))  # 0.1 /s, beyond 4 * 0.15
+    _, deep = run_fsm(creeping, q=LOWER, torque=900.0, recovery=RECOVERY_SLIP_CAP)
+    assert deep[-1] == 0.0  # released all the way, as the paper's logic does
+    # below the cap a slowly rising slip holds, but only below T_bmin: from above, the
+    # torque first comes down to T_bmin at the rate k
+    slow = list(0.2 + 1e-4 * np.arange(100))
+    _, low = run_fsm(slow, q=LOWER, torque=900.0, recovery=RECOVERY_SLIP_CAP)
+    assert low[-1] == 900.0
+    _, high = run_fsm(slow, q=LOWER, torque=1500.0, recovery=RECOVERY_SLIP_CAP)
+    assert high[20] > 1000.0 and high[-1] == pytest.approx(1000.0)
 
 
 @settings(max_examples=100, deadline=None)

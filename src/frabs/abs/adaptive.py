@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 
 from frabs.abs.controller import AP, AS, abs_step, pack
-from frabs.abs.fsm import DEEP_SLIP, GUARD_RATE_FACTOR, HOLD_HIGH
+from frabs.abs.fsm import DEEP_SLIP, GUARD_RATE_FACTOR, HOLD_HIGH, RECOVERY_SLIP_CAP
 from frabs.abs.params import AbsParams
 from frabs.errors import FrabsError
 from frabs.estimation.kernels import estimator_step
@@ -196,6 +196,7 @@ def adaptive_controller(
     probe_hold: float = PROBE_HOLD,
     guard: float = GUARD_RATE_FACTOR,
     deep: float = DEEP_SLIP,
+    recovery: float = RECOVERY_SLIP_CAP,
     **estimator_options,
 ):
     """The adaptive ABS for the loop: Q road models (directories or loaded) and the betas.
@@ -226,6 +227,7 @@ def adaptive_controller(
         dt=dt,
         guard=guard,
         deep=deep,
+        recovery=recovery,
     )
     betas = [beta_index(params, m.config.road_name, m.config.road_mu) for m in loaded]
     mus = [m.config.road_mu for m in loaded]

@@ -48,8 +48,9 @@ class AP(IntEnum):
     DT = 7
     GUARD = 8  # release-rate factor of the fast release (frabs.abs.fsm)
     DEEP = 9  # slip multiple of lambda_max that triggers it (0: off, the paper's logic)
-    N_ROADS = 10
-    ROADS = 11
+    RECOVERY = 10  # slip cap of the recovery hold, multiple of lambda_max (0: off)
+    N_ROADS = 11
+    ROADS = 12
 
 
 class RF(IntEnum):
@@ -118,6 +119,7 @@ def abs_step(p, s, meas, requested, command, flags):
         rate = p[AP.RATE_FRONT] if front else p[AP.RATE_REAR]
         req = requested[i]
         slip = braking_slip(omegas[i], radius, speed)
+        slip_rate = (slip - s[AS.SLIP + i]) / h
         s[AS.SLIP + i] = slip
         q = int(s[3 * i])
         torque = s[3 * i + 1]
@@ -142,6 +144,8 @@ def abs_step(p, s, meas, requested, command, flags):
                 h,
                 p[AP.GUARD],
                 p[AP.DEEP],
+                p[AP.RECOVERY],
+                slip_rate,
             )
             command[i] = torque
             if front:
@@ -168,10 +172,12 @@ def pack(
     dt: float,
     guard: float = 1.0,
     deep: float = 0.0,
+    recovery: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The parameter and state arrays of the loop's ABS controller.
 
-    ``guard``, ``deep``: the FSM's fast release (off by default: the paper's logic).
+    ``guard``, ``deep``: the FSM's fast release; ``recovery``: its recovery hold (both off
+    by default: the paper's logic; see :mod:`frabs.abs.fsm`).
     """
     choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
     if select not in choices:
@@ -187,6 +193,7 @@ def pack(
     p[AP.DT] = dt
     p[AP.GUARD] = guard
     p[AP.DEEP] = deep
+    p[AP.RECOVERY] = recovery
     p[AP.N_ROADS] = len(params.roads)
     for j, road in enumerate(params.roads):
         b = AP.ROADS + j * ROAD_FIELDS

@@ -22,7 +22,15 @@ lambda_max} is, including a beta changed in the middle of a cycle:
   lambda_max the torque falls at ``guard`` times k, as a modulator's dump
   valve does. The standard ABS keeps the paper's single rate k (deep = 0),
   so a beta much too high for the road still locks its wheels for a while,
-  as in the paper's Table 4.
+  as in the paper's Table 4;
+* ``recovery`` (the adaptive ABS as well): below T_bmin the torque stops
+  falling as soon as the wheel recovers (its slip falls, or rises slower than
+  RECOVERY_SLIP_RATE while below RECOVERY_SLIP_CAP times lambda_max). With a
+  beta too high for the road, the brake lag and the wheel's inertia would
+  otherwise carry the release down to almost no torque on every cycle; holding
+  once the wheel turns back is the pressure-hold phase of production ABS, cued
+  by the wheel's own acceleration (Savaresi & Tanelli, Ch. 4; Bosch, *Automotive
+  Handbook*, ABS control cycle). The standard ABS keeps the paper's logic.
 
 T itself is a state and never jumps: thresholds only decide when it stops
 moving.
@@ -40,11 +48,36 @@ RAISE, HOLD_HIGH, LOWER, HOLD_LOW = 0, 1, 2, 3
 GUARD_RATE_FACTOR = 8.0
 #: ... while the slip exceeds this multiple of lambda_max (a beta too high for the road).
 DEEP_SLIP = 2.0
+#: The adaptive ABS's recovery hold: below T_bmin the torque stops falling once the wheel
+#: recovers (its slip falling, or rising slower than this [1/s]) ...
+RECOVERY_SLIP_RATE = 2.0
+#: ... unless the slip is beyond this multiple of lambda_max (then only a falling slip holds).
+RECOVERY_SLIP_CAP = 4.0
+
+
+@nb.njit(cache=True, inline="always")
+def _recovering(slip, slip_rate, slip_max, cap):
+    """Whether a wheel beyond lambda_max is coming back: its slip falls, or (below ``cap``
+    times lambda_max) rises slower than RECOVERY_SLIP_RATE."""
+    return slip_rate < 0.0 or (slip <= cap * slip_max and slip_rate < RECOVERY_SLIP_RATE)
 
 
 @nb.njit(cache=True, inline="always")
 def fsm_step(
-    q, torque, slip, request, t_max, t_min, slip_min, slip_max, rate, h, guard=1.0, deep=0.0
+    q,
+    torque,
+    slip,
+    request,
+    t_max,
+    t_min,
+    slip_min,
+    slip_max,
+    rate,
+    h,
+    guard=1.0,
+    deep=0.0,
+    recovery=0.0,
+    slip_rate=0.0,
 ):
     """One step of the four-state logic.
 
@@ -67,6 +100,10 @@ def fsm_step(
     guard, deep : float
         The fast release: at ``guard`` times ``rate`` while ``slip > deep * slip_max``
         (``deep = 0``: off, the paper's logic).
+    recovery : float
+        The recovery hold's slip cap, a multiple of ``slip_max`` (0: off, the paper's logic).
+    slip_rate : float
+        d|lambda|/dt [1/s] over the last step (the recovery hold's input).
 
     Returns
     -------
@@ -89,6 +126,8 @@ def fsm_step(
         step = rate * h
         if deep > 0.0 and slip > deep * slip_max:
             step *= guard  # deep slip: the beta is too high for the road, dump fast
+        if recovery > 0.0 and torque <= t_min and _recovering(slip, slip_rate, slip_max, recovery):
+            step = 0.0  # the wheel is coming back: lowering further only loses braking
         lowered = torque - step
         if lowered <= t_min and slip < slip_max:
             torque = min(t_min, torque)  # stop at the line (or where it already is, below it)

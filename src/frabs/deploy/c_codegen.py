@@ -395,6 +395,7 @@ def generate_c(
         ("SPEED_FILTER_TIME", controller.SPEED_FILTER_TIME, "[s] speed low-pass"),
         ("SLIP_SPEED_FLOOR", slip.SLIP_SPEED_FLOOR, "[m/s] slip speed floor"),
         ("SLIP_TOLERANCE", slip.SLIP_TOLERANCE, "[m/s] speed band the slip ignores"),
+        ("RECOVERY_SLIP_RATE", fsm.RECOVERY_SLIP_RATE, "[1/s] recovery hold: slip rise allowed"),
         ("REFERENCE_GAIN", slip.REFERENCE_GAIN, "[1/s] speed reference pull"),
         ("REFERENCE_MAX_RISE", slip.REFERENCE_MAX_RISE, "[m/s^2] speed reference rise"),
     ]
