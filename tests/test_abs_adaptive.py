@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from frabs import scenarios
+from frabs.abs.adaptive import adaptive_controller
 from frabs.abs.controller import make_controller
 from frabs.telemetry import Telemetry, validate_frame
 from frabs.vehicle.params import VehicleParams
@@ -156,3 +157,44 @@ def test_adaptive_abs_stops_on_a_slippery_downhill(models):
     for seed in range(8):
         run = simulate(scen, controller=adaptive_controller(CAR, models), seed=seed)
         assert run.events[0].stopped and run.braking_distance_m < 130.0, seed
+
+
+def _probe_after(models, selected: int, blocked: int, steps: int = 400) -> int:
+    """Front wheels held at T_bmax with grip to spare under a hard braking, the estimator
+    frozen (settle hold), starting on model ``selected`` with ``blocked`` set: the model in
+    force after ``steps`` 1 ms steps."""
+    from frabs.abs.adaptive import AH, AV, adaptive_step
+    from frabs.abs.controller import AP, AS, RF, ROAD_FIELDS
+    from frabs.abs.fsm import HOLD_HIGH
+    from frabs.estimation.layout import ES
+    from frabs.vehicle.measurements import N_MEAS, Meas
+
+    ctrl = adaptive_controller(CAR, models)
+    p, s = ctrl.params, ctrl.state.copy()
+    q = int(p[AH.Q])
+    s_abs, s_est = s[AV.N : AV.N + AS.N], s[AV.N + AS.N :]
+    s[AV.HARD], s[AV.HOLD], s[AV.BLOCKED] = 1.0, 10.0, blocked
+    s_est[ES.SELECTED], s_abs[AS.SELECTED] = selected, p[AH.BETA_OF + selected]
+    base = int(p[AH.ABS_AT]) + AP.ROADS + int(p[AH.BETA_OF + selected]) * ROAD_FIELDS
+    for i in range(4):
+        s_abs[3 * i : 3 * i + 3] = (HOLD_HIGH, p[base + (RF.TMAX_F if i < 2 else RF.TMAX_R)], 1.0)
+    meas = np.zeros(N_MEAS)
+    meas[Meas.SPEED], meas[Meas.BRAKE_PEDAL] = 20.0, 0.9
+    meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1] = 20.0 / CAR.wheel_radius  # no slip: grip to spare
+    requested = np.full(4, 2500.0)
+    command, flags = np.zeros(4), np.zeros(5)
+    s_abs[AS.V_MEAS] = 20.0
+    for _ in range(steps):
+        adaptive_step(p, s, meas, requested, command, flags)
+    assert q == 4
+    return int(s_est[ES.SELECTED])
+
+
+def test_a_failed_probe_blocks_only_the_class_it_failed_on(models):
+    dry, wet, snow, ice = range(4)
+    assert _probe_after(models, snow, blocked=-1) == wet  # grip to spare: one class up
+    assert _probe_after(models, snow, blocked=wet) == snow  # wet failed in this braking
+    # the estimator fell below the class the probe started from: climbing back is allowed,
+    # up to (not into) the class that failed
+    assert _probe_after(models, ice, blocked=wet) == snow
+    assert _probe_after(models, ice, blocked=wet, steps=1200) == snow

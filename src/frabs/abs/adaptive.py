@@ -53,7 +53,7 @@ class AV(IntEnum):
     SPARE = 2  # [s] how long the front wheels have held T_bmax with grip to spare
     HOLD = 3  # [s] left during which the selection settles (the estimator may not move it)
     PROBED = 4  # model the last probe stepped up to in this braking (-1: none)
-    BLOCKED = 5  # model a failed probe fell back to: no more probing from it (-1: none)
+    BLOCKED = 5  # model a failed probe reached: no more probing up to it (-1: none)
     N = 6
 
 
@@ -135,8 +135,9 @@ def adaptive_step(p, s, meas, requested, command, flags):
             s[AV.HOLD] = p[AH.PROBE_HOLD]
             if before == int(s[AV.PROBED]) and _below(p, q, model, before):
                 # the estimator stepped down from the class a probe reached: the probe
-                # failed, and probing again from here would only repeat it
-                s[AV.BLOCKED] = model
+                # failed, and probing up to that class again would only repeat it (probing
+                # up from a lower class the estimator fell to stays allowed)
+                s[AV.BLOCKED] = before
             s[AV.PROBED] = -1.0
         _select(p, s_abs, s_est, model)
     s[AV.COUNT] = count + 1
@@ -150,7 +151,7 @@ def adaptive_step(p, s, meas, requested, command, flags):
     s[AV.SPARE] = s[AV.SPARE] + h if spare else 0.0
     current = int(s_est[ES.SELECTED])
     up = int(p[AH.BETA_OF + q + current])
-    blocked = current == int(s[AV.BLOCKED])
+    blocked = up == int(s[AV.BLOCKED])
     if p[AH.SPARE_TIME] > 0.0 and s[AV.SPARE] >= p[AH.SPARE_TIME] and up >= 0 and not blocked:
         _select(p, s_abs, s_est, up)
         s[AV.PROBED] = up
