@@ -12,6 +12,7 @@ import pytest
 
 from frabs.errors import FrabsError
 from frabs.msnn import load_model, predict_numpy, train
+from frabs.msnn.config import CONFIG_KEYS
 from frabs.msnn.io import CONFIG_FILE, WEIGHTS_FILE, save_model
 from test_msnn_helpers import synthetic_log
 
@@ -73,20 +74,7 @@ def test_save_load_gives_identical_predictions(trained, tmp_path, arch):
     win = loaded.windows(log)
     np.testing.assert_array_equal(
         predict_numpy(
-            {
-                k: config[k]
-                for k in (
-                    "arch",
-                    "Ts",
-                    "n",
-                    "hyper",
-                    "normalisation",
-                    "constants",
-                    "nominal",
-                    "road",
-                    "training",
-                )
-            },
+            {k: config[k] for k in CONFIG_KEYS},
             weights,
             win.pb,
             win.te,

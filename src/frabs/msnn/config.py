@@ -337,6 +337,19 @@ NORMALISATION_KEYS: tuple[str, ...] = ("brake_scale", "torque_scale", "speed_sca
 #: Keys of the ``constants`` block (fixed, not learned, quantities of eq. 5).
 CONSTANT_KEYS: tuple[str, ...] = ("r_f", "r_r", "g")
 
+#: Keys of a saved configuration (:meth:`ModelConfig.to_dict`, the config part of model.json).
+CONFIG_KEYS: tuple[str, ...] = (
+    "arch",
+    "Ts",
+    "n",
+    "hyper",
+    "normalisation",
+    "constants",
+    "nominal",
+    "road",
+    "training",
+)
+
 
 @dataclass(frozen=True)
 class ModelConfig:
@@ -427,7 +440,7 @@ class ModelConfig:
         return {"name": self.road_name, "mu": float(self.road_mu)}
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (the configuration part of ``model.json``)."""
+        """JSON-ready form (the configuration part of ``model.json``, keys :data:`CONFIG_KEYS`)."""
         hyper = self.hyper.for_arch(self.arch)
         return {
             "arch": self.arch,
@@ -446,18 +459,7 @@ class ModelConfig:
         """Validate and build from :meth:`to_dict` output; one-line errors name the key."""
         if not isinstance(data, Mapping):
             raise FrabsError(f"{source}: expected a JSON object")
-        expected = {
-            "arch",
-            "Ts",
-            "n",
-            "hyper",
-            "normalisation",
-            "constants",
-            "nominal",
-            "road",
-            "training",
-        }
-        _exact_keys(data, expected, source)
+        _exact_keys(data, set(CONFIG_KEYS), source)
         arch = data["arch"]
         if arch not in ARCHITECTURES:
             raise FrabsError(f"{source}: unknown architecture {arch!r}")

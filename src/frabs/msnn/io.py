@@ -28,7 +28,7 @@ import numpy as np
 from frabs import __version__
 from frabs.errors import FrabsError
 from frabs.fileio import atomic_dir
-from frabs.msnn.config import PHYSICAL_ARCHITECTURES, ModelConfig
+from frabs.msnn.config import CONFIG_KEYS, PHYSICAL_ARCHITECTURES, ModelConfig
 from frabs.msnn.model import TrainedModel
 from frabs.msnn.specs import param_specs
 
@@ -59,15 +59,7 @@ _TOP_KEYS = {
     "format",
     "format_version",
     "frabs_version",
-    "arch",
-    "Ts",
-    "n",
-    "hyper",
-    "normalisation",
-    "constants",
-    "nominal",
-    "road",
-    "training",
+    *CONFIG_KEYS,
     "physical",
     "units",
     "weights",
@@ -258,23 +250,7 @@ def load_model(path: str | os.PathLike) -> TrainedModel:
         raise FrabsError(f"{path}: is a file, expected a model directory with {CONFIG_FILE}")
     doc = _read_config(path)
     file = path / CONFIG_FILE
-    config = ModelConfig.from_dict(
-        {
-            k: doc[k]
-            for k in (
-                "arch",
-                "Ts",
-                "n",
-                "hyper",
-                "normalisation",
-                "constants",
-                "nominal",
-                "road",
-                "training",
-            )
-        },
-        str(file),
-    )
+    config = ModelConfig.from_dict({k: doc[k] for k in CONFIG_KEYS}, str(file))
     name, digest, shapes = _weights_block(doc, file)
     arrays = _read_arrays(path / name, digest)
     model = TrainedModel(config, arrays, source=str(path / name))
