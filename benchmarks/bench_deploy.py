@@ -22,26 +22,10 @@ import tempfile
 from pathlib import Path
 
 from frabs.deploy.bench import PAPER_US_ONE_NET, TARGET_US_C, TARGET_US_PYTHON, run_bench
+from frabs.experiments.msnn_benchmark import road_models
 
-ROADS = ("dry", "wet", "snow", "ice")
 ARCHS = ("msnn", "msnn-fl", "msnn18", "gpnn")
 RUNTIMES = ("step_us_torch", "step_us_onnx", "step_us_python", "step_us_c")
-
-
-def _train(arch: str, root: Path) -> list[Path]:
-    from frabs import scenarios
-    from frabs.experiments.msnn_benchmark import nominal_of
-    from frabs.msnn import train
-    from frabs.telemetry import Telemetry, validate_frame
-    from frabs.vehicle.simulator import simulate
-
-    dirs = []
-    for i, road in enumerate(ROADS):
-        frame = simulate(scenarios.load("training", road=road), seed=i).telemetry
-        drive = Telemetry(validate_frame(frame, f"training/{road}"), f"training/{road}")
-        model = train(drive, arch, road=road, epochs=5, seed=0, nominal=nominal_of()).model
-        dirs.append(model.save(root / f"{arch}-{road}"))
-    return dirs
 
 
 def main() -> None:
@@ -57,7 +41,8 @@ def main() -> None:
             results["given"] = run_bench(args.models, passes=args.passes)
         else:
             for arch in args.archs.split(","):
-                results[arch] = run_bench(_train(arch, Path(tmp)), passes=args.passes)
+                models = road_models(Path(tmp) / arch, arch, epochs=5)
+                results[arch] = run_bench(models, passes=args.passes)
     for row in results.values():
         row["torch_over_c"] = row["step_us_torch"] / row["step_us_c"]
         row["onnx_over_c"] = row["step_us_onnx"] / row["step_us_c"]

@@ -12,8 +12,6 @@ import subprocess
 from functools import cache
 from pathlib import Path
 
-ROADS = ("dry", "wet", "snow", "ice")
-
 
 def require_gcc() -> str:
     """The C compiler; the deployment tests fail (they do not skip) without one."""
@@ -26,19 +24,9 @@ def require_gcc() -> str:
 @cache
 def road_model_dirs(root: str) -> tuple[Path, ...]:
     """Four road models trained on the simulated training drives, saved under ``root``."""
-    from frabs import scenarios
-    from frabs.experiments.msnn_benchmark import nominal_of
-    from frabs.msnn import train
-    from frabs.telemetry import Telemetry, validate_frame
-    from frabs.vehicle.simulator import simulate
+    from frabs.experiments.msnn_benchmark import road_models
 
-    dirs = []
-    for i, road in enumerate(ROADS):
-        frame = simulate(scenarios.load("training", road=road), seed=i).telemetry
-        drive = Telemetry(validate_frame(frame, f"training/{road}"), f"training/{road}")
-        result = train(drive, "msnn", road=road, epochs=20, seed=0, nominal=nominal_of())
-        dirs.append(result.model.save(Path(root) / road))
-    return tuple(dirs)
+    return tuple(road_models(root, "msnn", epochs=20))
 
 
 @cache

@@ -24,17 +24,9 @@ CAR = VehicleParams()
 @pytest.fixture(scope="module")
 def models(tmp_path_factory):
     pytest.importorskip("torch", reason="training road models needs torch")
-    from frabs.experiments.msnn_benchmark import nominal_of
-    from frabs.msnn import train
+    from frabs.experiments.msnn_benchmark import road_models
 
-    root = tmp_path_factory.mktemp("adaptive-models")
-    dirs = []
-    for i, road in enumerate(ROADS):
-        frame = simulate(scenarios.load("training", road=road), seed=i).telemetry
-        drive = Telemetry(validate_frame(frame, f"training/{road}"), f"training/{road}")
-        result = train(drive, "msnn", road=road, epochs=120, seed=0, nominal=nominal_of())
-        dirs.append(result.model.save(root / road))
-    return dirs
+    return road_models(tmp_path_factory.mktemp("adaptive-models"), "msnn", epochs=120)
 
 
 @pytest.fixture(scope="module")

@@ -94,6 +94,23 @@ def simulated_logs(road: str, seed: int, scenario: str) -> Telemetry:
     )
 
 
+def road_models(root, arch: str = "msnn", epochs: int = 200, seed: int = 0) -> list:
+    """One ``arch`` net per road (dry, wet, snow, ice) trained on that road's ``training``
+    drive (sensor seed = road index), from our car's nominal values; saved as
+    ``root/<road>``. Returns the model directories, driest first (as the adaptive ABS and
+    the deployment tests take them)."""
+    from pathlib import Path
+
+    from frabs.msnn import train
+
+    dirs = []
+    for i, road in enumerate(SURFACES):
+        log = simulated_logs(road, i, "training")
+        result = train(log, arch, road=road, epochs=epochs, seed=seed, nominal=nominal_of())
+        dirs.append(result.model.save(Path(root) / road))
+    return dirs
+
+
 #: Start of the identification: our car's values with mass, drag and rolling resistance
 #: deliberately off (+25 %, -25 %, +30 %), so a result near the truth is learned, not given.
 PERTURBATION = {"m": 1.25, "k_d": 0.75, "c_r": 1.3}
