@@ -351,6 +351,7 @@ def generate_c(
             "TS": c_double(ep[EP.TS]),
             "STEPS_PER_TS": str(int(p[AH.STEPS_PER_TS])),
             "CORE_DOUBLES": str(len(s0)),
+            "HELD_DOUBLES": str(HELD_DOUBLES),
             "MEAS_ENUM": meas_enum,
         },
     )

@@ -118,25 +118,37 @@ def build_library(source: CSource, *, flags: Sequence[str] = (), driver: bool = 
     return path
 
 
-def _load(path: Path) -> ctypes.CDLL:
+def _load(path: Path, declare) -> ctypes.CDLL:
+    """The library at ``path``, loaded once per process; ``declare(lib)`` sets its
+    functions' ctypes signatures on first load."""
     key = str(path.resolve())
     if key not in _LIBRARIES:
         lib = ctypes.CDLL(key)
-        lib.frabs_init.argtypes = [_DOUBLE_P]
-        lib.frabs_init.restype = None
-        lib.frabs_step_meas.argtypes = [_DOUBLE_P] * 5
-        lib.frabs_step_meas.restype = ctypes.c_uint
-        lib.frabs_road.argtypes = [ctypes.c_int]
-        lib.frabs_road.restype = ctypes.c_char_p
-        lib.frabs_driver_state_doubles.restype = ctypes.c_long
-        lib.frabs_driver_columns.restype = ctypes.c_long
-        lib.frabs_driver_replay.argtypes = [_DOUBLE_P, _DOUBLE_P, ctypes.c_long, _DOUBLE_P]
-        lib.frabs_driver_replay.restype = None
-        lib.frabs_driver_bench.argtypes = [_DOUBLE_P, _DOUBLE_P, ctypes.c_long, ctypes.c_long]
-        lib.frabs_driver_bench.argtypes += [_DOUBLE_P, _DOUBLE_P]
-        lib.frabs_driver_bench.restype = None
+        declare(lib)
         _LIBRARIES[key] = lib
     return _LIBRARIES[key]
+
+
+def _declare_stack(lib: ctypes.CDLL) -> None:
+    lib.frabs_init.argtypes = [_DOUBLE_P]
+    lib.frabs_init.restype = None
+    lib.frabs_step_meas.argtypes = [_DOUBLE_P] * 5
+    lib.frabs_step_meas.restype = ctypes.c_uint
+    lib.frabs_road.argtypes = [ctypes.c_int]
+    lib.frabs_road.restype = ctypes.c_char_p
+    lib.frabs_driver_state_doubles.restype = ctypes.c_long
+    lib.frabs_driver_columns.restype = ctypes.c_long
+    lib.frabs_driver_replay.argtypes = [_DOUBLE_P, _DOUBLE_P, ctypes.c_long, _DOUBLE_P]
+    lib.frabs_driver_replay.restype = None
+    lib.frabs_driver_bench.argtypes = [_DOUBLE_P, _DOUBLE_P, ctypes.c_long, ctypes.c_long]
+    lib.frabs_driver_bench.argtypes += [_DOUBLE_P, _DOUBLE_P]
+    lib.frabs_driver_bench.restype = None
+
+
+def _declare_net(lib: ctypes.CDLL) -> None:
+    lib.frabs_net_predict.argtypes = [_DOUBLE_P, _DOUBLE_P, ctypes.c_double, ctypes.c_double]
+    lib.frabs_net_predict.restype = ctypes.c_double
+    lib.frabs_net_road.restype = ctypes.c_char_p
 
 
 def _ptr(array: np.ndarray):
@@ -174,7 +186,7 @@ class CStack:
     def __init__(self, source: CSource, *, flags: Sequence[str] = ()):
         self.source = source
         self.library = build_library(source, flags=flags)
-        self._lib = _load(self.library)
+        self._lib = _load(self.library, _declare_stack)
         self.state_doubles = int(self._lib.frabs_driver_state_doubles())
         if self.state_doubles != source.info["state_doubles"]:  # pragma: no cover - layout bug
             raise FrabsError("internal error: the C state size differs from the generated one")
@@ -280,19 +292,7 @@ class CNet:
     def __init__(self, source: CSource, *, flags: Sequence[str] = ()):
         self.source = source
         self.library = build_library(source, flags=flags, driver=False)
-        key = str(self.library.resolve())
-        if key not in _LIBRARIES:
-            lib = ctypes.CDLL(key)
-            lib.frabs_net_predict.argtypes = [
-                _DOUBLE_P,
-                _DOUBLE_P,
-                ctypes.c_double,
-                ctypes.c_double,
-            ]
-            lib.frabs_net_predict.restype = ctypes.c_double
-            lib.frabs_net_road.restype = ctypes.c_char_p
-            _LIBRARIES[key] = lib
-        self._lib = _LIBRARIES[key]
+        self._lib = _load(self.library, _declare_net)
         self.n = int(source.info["n"])
 
     @classmethod
