@@ -17,13 +17,6 @@ FORMATS = ("onnx", "c")
 _MODELS_HELP = "Road model directories for --format c: --models DRY WET SNOW ICE."
 
 
-def _model_dirs(models: list[Path]) -> list[Path]:
-    for path in models:
-        if not path.is_dir():
-            raise FrabsError(f"{path}: no such model directory")
-    return list(models)
-
-
 def _stack_options(abs_params: Path | None, estimator_params: Path | None):
     """The ABS table and the estimator options of the adaptive stack."""
     from frabs.abs import params as abs_table
@@ -37,8 +30,7 @@ def _stack_options(abs_params: Path | None, estimator_params: Path | None):
 def _export_onnx(model: Path, out: Path, seed: int) -> dict:
     from frabs.deploy.onnx_export import export_onnx
 
-    (path,) = _model_dirs([model])
-    return export_onnx(path, out, seed=seed)
+    return export_onnx(model, out, seed=seed)
 
 
 def _check_out_dir(out: Path) -> None:
@@ -60,8 +52,7 @@ def _written(source, out: Path) -> dict:
 def _export_net_c(model: Path, out: Path) -> dict:
     from frabs.deploy.c_codegen import generate_net_c
 
-    (path,) = _model_dirs([model])
-    source = generate_net_c(path)
+    source = generate_net_c(model)
     info = source.info
     return {
         **_written(source, out),
@@ -78,7 +69,7 @@ def _export_net_c(model: Path, out: Path) -> dict:
 def _export_c(models: list[Path], out: Path, params, options: dict) -> dict:
     from frabs.deploy.c_codegen import generate_c
 
-    source = generate_c(_model_dirs(models), params, **options)
+    source = generate_c(list(models), params, **options)
     info = source.info
     return {
         **_written(source, out),
@@ -196,9 +187,7 @@ def bench_cmd(
 
     params, options = _stack_options(abs_params, estimator_params)
     with status("recording the test drive and timing the four runtimes"):
-        payload = run_bench(
-            _model_dirs(models), params, steps=steps, passes=passes, seed=seed, **options
-        )
+        payload = run_bench(list(models), params, steps=steps, passes=passes, seed=seed, **options)
 
     def show() -> None:
         from rich.console import Console

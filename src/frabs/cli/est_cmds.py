@@ -90,9 +90,6 @@ def estimate_cmd(
     from frabs.progress import status
     from frabs.telemetry import read_telemetry, write_telemetry
 
-    for path in models:
-        if not path.is_dir():
-            raise FrabsError(f"{path}: no such model directory")
     nets = load_models(models)
     infos = model_infos(nets)
     tel = read_telemetry(data[0], expected_rate_hz=nets[0].config.rate_hz, resample=resample)
