@@ -10,11 +10,16 @@ from frabs.vehicle.measurements import N_MEAS, Meas
 
 __doc__ = """Recorded controller inputs, and any loop controller replayed over them.
 
-:func:`record` runs a scenario with the readings logged at every 1 ms step
-(the log rate raised to the loop's), so that the log rows are exactly the
-readings the controller saw; :func:`replay` runs any controller of the loop
-(Python, numba or the generated C) over such rows, open loop, through the
-loop's own hook :func:`frabs.vehicle.hooks.controller_step`.
+:func:`record` runs a scenario with the telemetry logged at every 1 ms step
+(the log rate raised to the loop's) and turns the rows into controller inputs.
+They are close to, not exactly, what the controller saw in that run: the
+telemetry logs the true wheel speeds (not the noisy readings) and the
+measured pedal (the request is rebuilt from it). Both runtimes of a parity
+test replay the same rows, which is all the test needs.
+
+:func:`replay` runs any controller of the loop (Python, numba or the generated
+C) over such rows, open loop, through the loop's own hook
+:func:`frabs.vehicle.hooks.controller_step`.
 """
 
 #: Telemetry column of each reading of :class:`Meas`.
@@ -40,7 +45,7 @@ class Recording(NamedTuple):
     Attributes
     ----------
     meas : ndarray, shape (rows, N_MEAS)
-        Readings (:class:`Meas`); the wheel speeds are the logged ones.
+        Readings (:class:`Meas`); the wheel speeds are the logged (true) ones.
     requested : ndarray, shape (rows, 4)
         The driver's brake torque per wheel [N m]: the logged brake pedal times
         the car's maximum torques.
