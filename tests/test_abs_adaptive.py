@@ -69,7 +69,16 @@ def test_estimator_in_the_loop_matches_the_batch_estimate_of_its_log(models, tes
     over exactly the logged readings: the loop and the offline tools agree."""
     from frabs.estimation import estimate_log
 
-    run = _run(test_drive, models, start="current", spare_time=0.0, probe_hold=0.0)
+    run = _run(
+        test_drive,
+        models,
+        start="current",
+        spare_time=0.0,
+        probe_hold=0.0,
+        doubt=0.0,
+        freeze_speed=0.0,
+        one_down=False,
+    )
     log = Telemetry(validate_frame(run.telemetry, "test drive"), "test drive")
     batch = estimate_log(models, log, method="msprt")
     assert np.array_equal(run.telemetry.selected.to_numpy(), np.asarray(batch.selected))
@@ -151,7 +160,7 @@ def test_adaptive_abs_stops_on_a_slippery_downhill(models):
         assert run.events[0].stopped and run.braking_distance_m < 130.0, seed
 
 
-def _probe_after(models, selected: int, blocked: int, steps: int = 400) -> int:
+def _probe_after(models, selected: int, blocked: int, steps: int = 250) -> int:
     """Front wheels held at T_bmax with grip to spare under a hard braking, the estimator
     frozen (settle hold), starting on model ``selected`` with ``blocked`` set: the model in
     force after ``steps`` 1 ms steps."""
@@ -185,8 +194,64 @@ def _probe_after(models, selected: int, blocked: int, steps: int = 400) -> int:
 def test_a_failed_probe_blocks_only_the_class_it_failed_on(models):
     dry, wet, snow, ice = range(4)
     assert _probe_after(models, snow, blocked=-1) == wet  # grip to spare: one class up
+    # still grip to spare after a probe: the next ones come faster, up to the driest class
+    assert _probe_after(models, ice, blocked=-1, steps=700) == dry
     assert _probe_after(models, snow, blocked=wet) == snow  # wet failed in this braking
     # the estimator fell below the class the probe started from: climbing back is allowed,
     # up to (not into) the class that failed
     assert _probe_after(models, ice, blocked=wet) == snow
     assert _probe_after(models, ice, blocked=wet, steps=1200) == snow
+
+
+def _selection_after(models, start: int, acc_offset: float, speed: float = 20.0, **options):
+    """A hard braking at pedal 0.9 and ``speed`` [m/s], wheels rolling free (no probe), the
+    accelerometer reading the ice model's prediction plus ``acc_offset`` [m/s^2]: the
+    models in force, one per estimator step, starting from model ``start``."""
+    from frabs.abs.adaptive import AH, AV, adaptive_step
+    from frabs.abs.controller import AS
+    from frabs.estimation.layout import ES
+    from frabs.msnn import load_model
+    from frabs.vehicle.measurements import N_MEAS, Meas
+
+    ice = load_model(models[ROADS.index("ice")])
+    n = ice.config.n
+    predicted = ice.predict_windows(np.full((1, n), 0.9), np.zeros((1, n)), np.array([speed]))[0]
+    ctrl = adaptive_controller(CAR, models, **options)
+    p, s = ctrl.params, ctrl.state.copy()
+    s_abs, s_est = s[AV.N : AV.N + AS.N], s[AV.N + AS.N :]
+    s[AV.HARD] = 1.0  # already braking: no start-of-braking reset
+    s_est[ES.SELECTED], s_abs[AS.SELECTED] = start, p[AH.BETA_OF + start]
+    meas = np.zeros(N_MEAS)
+    meas[Meas.SPEED], meas[Meas.BRAKE_PEDAL] = speed, 0.9
+    meas[Meas.ACC] = predicted + acc_offset
+    meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1] = speed / CAR.wheel_radius
+    requested, command, flags = np.full(4, 2500.0), np.zeros(4), np.zeros(5)
+    seen = []
+    for k in range(1000):  # 1 s
+        adaptive_step(p, s, meas, requested, command, flags)
+        if k % int(p[AH.STEPS_PER_TS]) == 0:
+            seen.append(int(s_est[ES.SELECTED]))
+    return seen
+
+
+def _changes(seen):
+    return [b for a, b in zip(seen, seen[1:], strict=False) if b != a]
+
+
+def test_the_selection_steps_down_one_road_class_at_a_time(models):
+    dry, wet, snow, ice = range(4)
+    # an icy road read while on the dry beta: the MSPRT jumps to ice at once, the ABS
+    # goes through wet and snow, settling after each change
+    assert _changes(_selection_after(models, dry, 0.0, one_down=False)) == [ice]
+    assert _changes(_selection_after(models, dry, 0.0)) == [wet, snow, ice]
+    # below FREEZE_SPEED the estimator no longer moves the selection
+    assert _changes(_selection_after(models, dry, 0.0, speed=5.0)) == []
+
+
+def test_a_beta_too_high_for_the_road_is_doubted_below_the_msprt_threshold(models):
+    dry, wet, snow, ice = range(4)
+    # braking 0.6 m/s^2 less than even the ice model predicts (the cycles of a beta too
+    # high dump the torque): no likelihood reaches the MSPRT threshold, the ice model
+    # still explains the data best
+    assert _changes(_selection_after(models, wet, 0.6, doubt=0.0)) == []
+    assert _changes(_selection_after(models, wet, 0.6)) == [snow, ice]

@@ -21,7 +21,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from frabs.abs.controller import AP, AS, abs_step, pack
+from frabs.abs.controller import AP, AS, ENGAGE_DUMP, abs_step, pack
 from frabs.abs.fsm import DEEP_SLIP, GUARD_RATE_FACTOR, HOLD_HIGH, RECOVERY_SLIP_CAP
 from frabs.abs.params import AbsParams
 from frabs.errors import FrabsError
@@ -42,7 +42,11 @@ class AH(IntEnum):
     START = 6  # model a hard braking starts from (-1: the estimator's current one)
     SPARE_TIME = 7  # [s] see SPARE_TIME (0: no probing)
     PROBE_HOLD = 8  # [s] see PROBE_HOLD
-    BETA_OF = 9  # Q values: the beta index of each model, then Q values: UP_OF
+    CHAIN_SPARE_TIME = 9  # [s] see CHAIN_SPARE_TIME
+    FREEZE_SPEED = 10  # [m/s] see FREEZE_SPEED
+    DOUBT = 11  # see DOUBT (0: off)
+    ONE_DOWN = 12  # 1: the selection steps down one road class at a time
+    BETA_OF = 13  # Q values: the beta index of each model, then Q values: UP_OF
 
 
 class AV(IntEnum):
@@ -54,7 +58,8 @@ class AV(IntEnum):
     HOLD = 3  # [s] left during which the selection settles (the estimator may not move it)
     PROBED = 4  # model the last probe stepped up to in this braking (-1: none)
     BLOCKED = 5  # model a failed probe reached: no more probing up to it (-1: none)
-    N = 6
+    UPS = 6  # probes made in this braking
+    N = 7
 
 
 #: A brake pedal above this is a hard braking; each one starts from the START model.
@@ -62,10 +67,23 @@ HARD_PEDAL = 0.3
 #: Front wheels held at T_bmax this long [s] without the slip reaching lambda_max (with
 #: the right beta the logic cycles several times a second) show grip the beta does not
 #: use: the ABS steps one road class up (probe).
-SPARE_TIME = 0.3
+SPARE_TIME = 0.2
+#: A probe right after a successful one waits only this long [s]: after a step up of
+#: friction (ice to dry) the road class is several steps away.
+CHAIN_SPARE_TIME = 0.05
 #: After any change of beta the selection settles this long [s]: the evidence right
 #: after a change shows the transition, not the new beta's own behaviour.
 PROBE_HOLD = 0.15
+#: Below this speed [m/s] the estimator no longer moves the selection: the last metres
+#: of a stop are dominated by the release of the final cycles and the wheel-tire
+#: torsional mode, which the nets (trained on whole stops) do not explain, and a wrong
+#: step down there costs more than a right one could gain.
+FREEZE_SPEED = 6.0
+#: Until the first probe of a braking, a lower model whose MSPRT salience leads the
+#: selected one's by more than this steps the selection one class down. A beta too high
+#: for the road brakes below every model's prediction (its cycles dump the torque), so no
+#: likelihood reaches the MSPRT threshold and the wrong beta would be held to the end.
+DOUBT = 0.5
 
 
 @nb.njit(cache=True, inline="always")
@@ -87,21 +105,38 @@ def _below(p, q, low, high):
     return False
 
 
+@nb.njit(cache=True, inline="always")
+def _down(p, q, model):
+    """The model one road class below ``model`` (``model`` itself: the lowest already)."""
+    for j in range(q):
+        if int(p[AH.BETA_OF + q + j]) == model:
+            return j
+    return model
+
+
 @nb.njit(cache=True)
 def adaptive_step(p, s, meas, requested, command, flags):
     """One 1 ms step: the estimator every Ts, the ABS with the selected beta every step.
 
-    Two rules on top of the estimator (the MSPRT proposes, the ABS verifies):
+    Rules on top of the estimator (the MSPRT proposes, the ABS verifies):
 
     * each hard braking starts from the START model's beta;
+    * after any change the selection settles for PROBE_HOLD: the evidence of a
+      transition is not the new beta's own;
+    * the selection steps down one road class at a time (an MSPRT jump of several
+      classes, usually read from the dump of one cycle, goes one class), and
+      doubts: until the first probe, a lower model that explains the data better
+      than the selected one by DOUBT steps it down;
+    * below FREEZE_SPEED the estimator no longer moves the selection;
     * probe up: when both front wheels sit at T_bmax for SPARE_TIME (the slip never
       reaching lambda_max) although the driver asks for more, the road gives more
-      grip than the beta uses (a beta too low caps the deceleration at what its own model predicts,
-      so the estimator alone would never see it): step to the next road class up and
-      keep the estimator from stepping down again for PROBE_HOLD. When the estimator
-      then steps back down, the probe failed: no more probing from that class in
-      this braking (on a road between two classes the loop would otherwise
-      oscillate between them, losing grip at each excursion).
+      grip than the beta uses (a beta too low caps the deceleration at what its own
+      model predicts, so the estimator alone would never see it): step to the next
+      road class up, and after a successful probe the next one waits only
+      CHAIN_SPARE_TIME. When the estimator steps back down from a class a probe
+      reached, the probe failed: no more probing up to that class in this braking
+      (on a road between two classes the loop would otherwise oscillate between
+      them, losing grip at each excursion).
     """
     q = int(p[AH.Q])
     pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
@@ -114,6 +149,7 @@ def adaptive_step(p, s, meas, requested, command, flags):
     if hard and s[AV.HARD] == 0.0:
         s[AV.PROBED] = -1.0
         s[AV.BLOCKED] = -1.0
+        s[AV.UPS] = 0.0
         if p[AH.START] >= 0.0:
             _select(p, s_abs, s_est, int(p[AH.START]))
             s[AV.HOLD] = p[AH.PROBE_HOLD]  # the pedal's rise is a transition too
@@ -129,9 +165,19 @@ def adaptive_step(p, s, meas, requested, command, flags):
             meas[Meas.SLOPE],
             meas[Meas.ACC],
         )
-        if s[AV.HOLD] > 0.0:  # settling after a change: the estimator may not move yet
-            model = before
-        elif model != before:
+        if s[AV.HOLD] > 0.0 or meas[Meas.SPEED] < p[AH.FREEZE_SPEED]:
+            model = before  # settling after a change, or the last metres of a stop
+        elif model == before and p[AH.DOUBT] > 0.0 and s[AV.UPS] == 0.0:
+            at = int(pe[EP.ES_SALIENCE])
+            best = before
+            for j in range(q):
+                if _below(p, q, j, before) and s_est[at + j] > s_est[at + best]:
+                    best = j
+            if s_est[at + best] - s_est[at + before] > p[AH.DOUBT]:
+                model = best
+        if model != before:
+            if p[AH.ONE_DOWN] > 0.0 and _below(p, q, model, before):
+                model = _down(p, q, before)
             s[AV.HOLD] = p[AH.PROBE_HOLD]
             if before == int(s[AV.PROBED]) and _below(p, q, model, before):
                 # the estimator stepped down from the class a probe reached: the probe
@@ -152,9 +198,13 @@ def adaptive_step(p, s, meas, requested, command, flags):
     current = int(s_est[ES.SELECTED])
     up = int(p[AH.BETA_OF + q + current])
     blocked = up == int(s[AV.BLOCKED])
-    if p[AH.SPARE_TIME] > 0.0 and s[AV.SPARE] >= p[AH.SPARE_TIME] and up >= 0 and not blocked:
+    spare_time = p[AH.SPARE_TIME]
+    if current == int(s[AV.PROBED]):  # the last probe found grip: there may be more
+        spare_time = min(spare_time, p[AH.CHAIN_SPARE_TIME])
+    if spare_time > 0.0 and s[AV.SPARE] >= spare_time and up >= 0 and not blocked:
         _select(p, s_abs, s_est, up)
         s[AV.PROBED] = up
+        s[AV.UPS] += 1.0
         s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
         s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
         s[AV.SPARE] = 0.0
@@ -198,6 +248,11 @@ def adaptive_controller(
     guard: float = GUARD_RATE_FACTOR,
     deep: float = DEEP_SLIP,
     recovery: float = RECOVERY_SLIP_CAP,
+    chain_spare_time: float = CHAIN_SPARE_TIME,
+    freeze_speed: float = FREEZE_SPEED,
+    doubt: float = DOUBT,
+    one_down: bool = True,
+    dump: float = ENGAGE_DUMP,
     **estimator_options,
 ):
     """The adaptive ABS for the loop: Q road models (directories or loaded) and the betas.
@@ -229,6 +284,7 @@ def adaptive_controller(
         guard=guard,
         deep=deep,
         recovery=recovery,
+        dump=dump,
     )
     betas = [beta_index(params, m.config.road_name, m.config.road_mu) for m in loaded]
     mus = [m.config.road_mu for m in loaded]
@@ -246,6 +302,10 @@ def adaptive_controller(
     header[AH.START] = start_model(mus, start)
     header[AH.SPARE_TIME] = spare_time
     header[AH.PROBE_HOLD] = probe_hold
+    header[AH.CHAIN_SPARE_TIME] = chain_spare_time
+    header[AH.FREEZE_SPEED] = freeze_speed
+    header[AH.DOUBT] = doubt
+    header[AH.ONE_DOWN] = 1.0 if one_down else 0.0
     header[AH.BETA_OF : AH.BETA_OF + len(loaded)] = betas
     header[AH.BETA_OF + len(loaded) :] = up_of
     sa[AS.SELECTED] = betas[int(es[ES.SELECTED])]  # the estimator's initial choice

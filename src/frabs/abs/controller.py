@@ -2,7 +2,8 @@
 
 Per wheel, the ABS is dormant until, under braking, the wheel's slip passes
 lambda_max of the beta in use; it then dumps the torque to the cycle's bottom
-line (T_bmin) and runs the four-state logic (:mod:`frabs.abs.fsm`) from the
+line (T_bmin; the adaptive ABS to at most ENGAGE_DUMP of the torque that made
+the wheel lock) and runs the four-state logic (:mod:`frabs.abs.fsm`) from the
 low hold, so the first cycle does not wait for the torque to ramp down
 through the hydraulics' lag. It lets go when the driver releases the brake or the car
 is slower than ``release_speed`` (a few km/h, as production systems do; the
@@ -33,6 +34,13 @@ SELECT_FIXED, SELECT_ORACLE, SELECT_ADAPTIVE = 0, 1, 2
 SPEED_FILTER_TIME = 0.01
 #: A requested torque below this [N m] counts as "brake released".
 REQUEST_MIN = 1.0
+#: The adaptive ABS's first dump: at engagement the torque falls to at most this
+#: fraction of the torque that made the wheel pass lambda_max (the paper's logic, kept by
+#: the standard ABS, dumps to T_bmin, which does nothing when the wheel locked below it
+#: because the beta is too high for the road). The first pressure reduction of a
+#: production ABS cycle likewise scales with the pressure at which the wheel went
+#: unstable (Bosch, *Automotive Handbook*, ABS control cycle).
+ENGAGE_DUMP = 0.7
 
 
 class AP(IntEnum):
@@ -49,8 +57,9 @@ class AP(IntEnum):
     GUARD = 8  # release-rate factor of the fast release (frabs.abs.fsm)
     DEEP = 9  # slip multiple of lambda_max that triggers it (0: off, the paper's logic)
     RECOVERY = 10  # slip cap of the recovery hold, multiple of lambda_max (0: off)
-    N_ROADS = 11
-    ROADS = 12
+    DUMP = 11  # engagement: dump to at most this fraction of the torque that locked (0: off)
+    N_ROADS = 12
+    ROADS = 13
 
 
 class RF(IntEnum):
@@ -129,7 +138,10 @@ def abs_step(p, s, meas, requested, command, flags):
         elif not engaged and slip >= s_max:
             engaged = True  # dump to the cycle's bottom line and wait for the slip to recover
             q = HOLD_LOW
-            torque = min(req, t_min)
+            dump = t_min
+            if p[AP.DUMP] > 0.0:  # the adaptive ABS: below the torque that made it lock
+                dump = min(dump, p[AP.DUMP] * torque)
+            torque = min(req, dump)
         if engaged:
             q, torque = fsm_step(
                 q,
@@ -173,11 +185,13 @@ def pack(
     guard: float = 1.0,
     deep: float = 0.0,
     recovery: float = 0.0,
+    dump: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The parameter and state arrays of the loop's ABS controller.
 
-    ``guard``, ``deep``: the FSM's fast release; ``recovery``: its recovery hold (both off
-    by default: the paper's logic; see :mod:`frabs.abs.fsm`).
+    ``guard``, ``deep``: the FSM's fast release; ``recovery``: its recovery hold; ``dump``:
+    the engagement's dump, a fraction of the torque that locked (all off by default: the
+    paper's logic; see :mod:`frabs.abs.fsm` and ENGAGE_DUMP).
     """
     choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
     if select not in choices:
@@ -194,6 +208,7 @@ def pack(
     p[AP.GUARD] = guard
     p[AP.DEEP] = deep
     p[AP.RECOVERY] = recovery
+    p[AP.DUMP] = dump
     p[AP.N_ROADS] = len(params.roads)
     for j, road in enumerate(params.roads):
         b = AP.ROADS + j * ROAD_FIELDS

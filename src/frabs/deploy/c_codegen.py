@@ -335,8 +335,10 @@ def generate_c(
         f"Estimator: {method}, sigma_e = {ep[EP.SIGMA]:g} m/s^2, N_s = {int(ep[EP.WINDOW])}, "
         f"L_th = {ep[EP.THRESHOLD]:g}, initial model {int(ep[EP.INITIAL])}",
         f"ABS table: {', '.join(params.names())} ({params.provenance or 'frabs'})",
-        f"Adaptive rules: start model {int(p[AH.START])}, spare time {p[AH.SPARE_TIME]:g} s, "
-        f"probe hold {p[AH.PROBE_HOLD]:g} s; wheel radius {vehicle.wheel_radius:g} m",
+        f"Adaptive rules: start model {int(p[AH.START])}, spare time {p[AH.SPARE_TIME]:g} s "
+        f"(chained {p[AH.CHAIN_SPARE_TIME]:g} s), probe hold {p[AH.PROBE_HOLD]:g} s, "
+        f"one class down {'on' if p[AH.ONE_DOWN] > 0 else 'off'}, doubt {p[AH.DOUBT]:g}, "
+        f"freeze below {p[AH.FREEZE_SPEED]:g} m/s; wheel radius {vehicle.wheel_radius:g} m",
     ]
     banner_text = "\n".join(" * " + _comment_safe(line) for line in banner)
     meas_enum = f"#define FRABS_N_MEAS {len(Meas)}\n" + _int_enum("FRABS_MEAS_", Meas)
