@@ -160,33 +160,50 @@ def test_adaptive_abs_stops_on_a_slippery_downhill(models):
         assert run.events[0].stopped and run.braking_distance_m < 130.0, seed
 
 
+def _hard_braking(models, selected: int, speed: float = 20.0, **options):
+    """The adaptive controller in a hard braking (pedal 0.9, already under way, so no
+    start-of-braking reset) on model ``selected`` at ``speed`` [m/s], wheels rolling
+    free: ``(p, s, meas, step)``, ``step()`` running one 1 ms step."""
+    from frabs.abs.adaptive import AH, AV, adaptive_step
+    from frabs.abs.controller import AS
+    from frabs.estimation.layout import ES
+    from frabs.vehicle.measurements import N_MEAS, Meas
+
+    ctrl = adaptive_controller(CAR, models, **options)
+    p, s = ctrl.params, ctrl.state.copy()
+    s_abs, s_est = s[AV.N : AV.N + AS.N], s[AV.N + AS.N :]
+    s[AV.HARD] = 1.0
+    s_est[ES.SELECTED], s_abs[AS.SELECTED] = selected, p[AH.BETA_OF + selected]
+    meas = np.zeros(N_MEAS)
+    meas[Meas.SPEED], meas[Meas.BRAKE_PEDAL] = speed, 0.9
+    meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1] = speed / CAR.wheel_radius  # no slip
+    requested, command, flags = np.full(4, 2500.0), np.zeros(4), np.zeros(5)
+
+    def step() -> None:
+        adaptive_step(p, s, meas, requested, command, flags)
+
+    return p, s, meas, step
+
+
 def _probe_after(models, selected: int, blocked: int, steps: int = 250) -> int:
     """Front wheels held at T_bmax with grip to spare under a hard braking, the estimator
     frozen (settle hold), starting on model ``selected`` with ``blocked`` set: the model in
     force after ``steps`` 1 ms steps."""
-    from frabs.abs.adaptive import AH, AV, adaptive_step
+    from frabs.abs.adaptive import AH, AV
     from frabs.abs.controller import AP, AS, RF, ROAD_FIELDS
     from frabs.abs.fsm import HOLD_HIGH
     from frabs.estimation.layout import ES
-    from frabs.vehicle.measurements import N_MEAS, Meas
 
-    ctrl = adaptive_controller(CAR, models)
-    p, s = ctrl.params, ctrl.state.copy()
+    p, s, _, step = _hard_braking(models, selected)
     q = int(p[AH.Q])
     s_abs, s_est = s[AV.N : AV.N + AS.N], s[AV.N + AS.N :]
-    s[AV.HARD], s[AV.HOLD], s[AV.BLOCKED] = 1.0, 10.0, blocked
-    s_est[ES.SELECTED], s_abs[AS.SELECTED] = selected, p[AH.BETA_OF + selected]
+    s[AV.HOLD], s[AV.BLOCKED] = 10.0, blocked
     base = int(p[AH.ABS_AT]) + AP.ROADS + int(p[AH.BETA_OF + selected]) * ROAD_FIELDS
     for i in range(4):
         s_abs[3 * i : 3 * i + 3] = (HOLD_HIGH, p[base + (RF.TMAX_F if i < 2 else RF.TMAX_R)], 1.0)
-    meas = np.zeros(N_MEAS)
-    meas[Meas.SPEED], meas[Meas.BRAKE_PEDAL] = 20.0, 0.9
-    meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1] = 20.0 / CAR.wheel_radius  # no slip: grip to spare
-    requested = np.full(4, 2500.0)
-    command, flags = np.zeros(4), np.zeros(5)
     s_abs[AS.V_MEAS] = 20.0
     for _ in range(steps):
-        adaptive_step(p, s, meas, requested, command, flags)
+        step()
     assert q == 4
     return int(s_est[ES.SELECTED])
 
@@ -207,28 +224,21 @@ def _selection_after(models, start: int, acc_offset: float, speed: float = 20.0,
     """A hard braking at pedal 0.9 and ``speed`` [m/s], wheels rolling free (no probe), the
     accelerometer reading the ice model's prediction plus ``acc_offset`` [m/s^2]: the
     models in force, one per estimator step, starting from model ``start``."""
-    from frabs.abs.adaptive import AH, AV, adaptive_step
+    from frabs.abs.adaptive import AH, AV
     from frabs.abs.controller import AS
     from frabs.estimation.layout import ES
     from frabs.msnn import load_model
-    from frabs.vehicle.measurements import N_MEAS, Meas
+    from frabs.vehicle.measurements import Meas
 
     ice = load_model(models[ROADS.index("ice")])
     n = ice.config.n
     predicted = ice.predict_windows(np.full((1, n), 0.9), np.zeros((1, n)), np.array([speed]))[0]
-    ctrl = adaptive_controller(CAR, models, **options)
-    p, s = ctrl.params, ctrl.state.copy()
-    s_abs, s_est = s[AV.N : AV.N + AS.N], s[AV.N + AS.N :]
-    s[AV.HARD] = 1.0  # already braking: no start-of-braking reset
-    s_est[ES.SELECTED], s_abs[AS.SELECTED] = start, p[AH.BETA_OF + start]
-    meas = np.zeros(N_MEAS)
-    meas[Meas.SPEED], meas[Meas.BRAKE_PEDAL] = speed, 0.9
+    p, s, meas, step = _hard_braking(models, start, speed, **options)
     meas[Meas.ACC] = predicted + acc_offset
-    meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1] = speed / CAR.wheel_radius
-    requested, command, flags = np.full(4, 2500.0), np.zeros(4), np.zeros(5)
+    s_est = s[AV.N + AS.N :]
     seen = []
     for k in range(1000):  # 1 s
-        adaptive_step(p, s, meas, requested, command, flags)
+        step()
         if k % int(p[AH.STEPS_PER_TS]) == 0:
             seen.append(int(s_est[ES.SELECTED]))
     return seen
