@@ -83,6 +83,7 @@ FREEZE_SPEED = 6.0
 #: selected one's by more than this steps the selection one class down. A beta too high
 #: for the road brakes below every model's prediction (its cycles dump the torque), so no
 #: likelihood reaches the MSPRT threshold and the wrong beta would be held to the end.
+#: MSPRT only: with ``method="wta"`` there are no saliences and the rule never fires.
 DOUBT = 0.5
 
 
