@@ -78,6 +78,7 @@ def test_estimator_in_the_loop_matches_the_batch_estimate_of_its_log(models, tes
         doubt=0.0,
         freeze_speed=0.0,
         one_down=False,
+        peak_delay=0.0,
     )
     log = Telemetry(validate_frame(run.telemetry, "test drive"), "test drive")
     batch = estimate_log(models, log, method="msprt")
@@ -265,3 +266,43 @@ def test_a_beta_too_high_for_the_road_is_doubted_below_the_msprt_threshold(model
     # still explains the data best
     assert _changes(_selection_after(models, wet, 0.6, doubt=0.0)) == []
     assert _changes(_selection_after(models, wet, 0.6)) == [snow, ice]
+
+
+def _step_stop(models, v0, mu_a, mu_b, at, **options):
+    import dataclasses
+
+    from frabs.experiments.friction_steps import step_stop
+
+    scenario = dataclasses.replace(step_stop(v0, mu_a, mu_b, at), log_rate_hz=1000.0)
+    controller = adaptive_controller(CAR, models, **options)
+    return simulate(scenario, controller=controller, seed=1)
+
+
+@pytest.mark.parametrize(("mu", "road"), [(0.25, "ice"), (0.5, "snow")])
+def test_the_first_wheel_crossing_names_the_road_through_its_peak_force(models, mu, road):
+    """From the wet class, the peak force of the first ABS cycle steps the selection
+    straight to the road's class, two classes at once on ice (the MSPRT alone goes one
+    class at a time, after several Ts)."""
+    run = _step_stop(models, 25.0, mu, mu, 0.3)
+    tel = run.telemetry
+    engaged = tel.time[tel.ABS_FRONT_ON_OFF > 0].iloc[0]
+    after = tel[tel.time >= engaged]
+    first_change = after[after.selected != after.selected.iloc[0]].iloc[0]
+    assert after.selected.iloc[0] == ROADS.index("wet")
+    assert first_change.selected == ROADS.index(road)
+    assert first_change.time - engaged < 0.05
+    assert not run.wheel_lock
+
+
+def test_a_blocked_class_is_probed_again_once_the_slip_shows_more_grip(models):
+    """On 0.28 the probe to snow fails (its peak reads ice) and blocks snow; after the step
+    to 0.9 the front wheels, held at ice's T_bmax, slip less than at that probe, so the
+    probes resume. Without the unblock rule the ABS brakes the dry half on ice's beta."""
+    with_rule = _step_stop(models, 25.0, 0.28, 0.9, 0.5)
+    without = _step_stop(models, 25.0, 0.28, 0.9, 0.5, unblock_slip=0.0)
+    for run, reached in ((with_rule, True), (without, False)):
+        tel = run.telemetry
+        after_step = tel[(tel.mu > 0.6) & (tel.brake_pedal > 0.5)]
+        assert (after_step.selected <= ROADS.index("wet")).any() == reached
+    assert with_rule.braking_distance_m < 0.7 * without.braking_distance_m
+    assert not with_rule.wheel_lock

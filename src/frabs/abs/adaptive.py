@@ -21,9 +21,17 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from frabs.abs.controller import AP, AS, ENGAGE_DUMP, abs_step, pack
-from frabs.abs.fsm import DEEP_SLIP, GUARD_RATE_FACTOR, HOLD_HIGH, RECOVERY_SLIP_CAP
+from frabs.abs.controller import AP, AS, ENGAGE_DUMP, RF, ROAD_FIELDS, abs_step, pack
+from frabs.abs.fsm import (
+    DEEP_SLIP,
+    GUARD_RATE_FACTOR,
+    HOLD_HIGH,
+    LOWER,
+    RAISE,
+    RECOVERY_SLIP_CAP,
+)
 from frabs.abs.params import AbsParams
+from frabs.abs.peak import PW, pack_peak, peak_forget, peak_step, peak_top, peak_window
 from frabs.errors import FrabsError
 from frabs.estimation.kernels import estimator_step
 from frabs.estimation.layout import EP, ES
@@ -46,7 +54,11 @@ class AH(IntEnum):
     FREEZE_SPEED = 10  # [m/s] see FREEZE_SPEED
     DOUBT = 11  # see DOUBT (0: off)
     ONE_DOWN = 12  # 1: the selection steps down one road class at a time
-    BETA_OF = 13  # Q values: the beta index of each model, then Q values: UP_OF
+    PEAK_DELAY = 13  # [s] see PEAK_DELAY (0: the peak-force rule is off)
+    PEAK_BIAS = 14  # see PEAK_BIAS
+    UNBLOCK_SLIP = 15  # see UNBLOCK_SLIP (0: a failed probe's class stays blocked)
+    PEAK_AT = 16  # offset of the peak estimator's parameters (frabs.abs.peak)
+    BETA_OF = 17  # Q values: the beta index of each model, then Q values: UP_OF
 
 
 class AV(IntEnum):
@@ -59,7 +71,12 @@ class AV(IntEnum):
     PROBED = 4  # model the last probe stepped up to in this braking (-1: none)
     BLOCKED = 5  # model a failed probe reached: no more probing up to it (-1: none)
     UPS = 6  # probes made in this braking
-    N = 7
+    PEAK_WAIT = 7  # 2 values: [s] left until each front wheel's peak is read (0: none due)
+    PEAK_CLASS = 9  # model the last peak read named (-1: none yet in this braking)
+    SPARE_SLIP = 10  # [s] integral of the front slip over lambda_max while grip is spare
+    PROBE_SLIP = 11  # front slip over lambda_max when the last probe was made
+    WHEELS = 12  # 2 x PW.N values: the peak estimator's state of the front wheels
+    N = 12 + 2 * PW.N
 
 
 #: A brake pedal above this is a hard braking; each one starts from the START model.
@@ -85,6 +102,20 @@ FREEZE_SPEED = 6.0
 #: likelihood reaches the MSPRT threshold and the wrong beta would be held to the end.
 #: MSPRT only: with ``method="wta"`` there are no saliences and the rule never fires.
 DOUBT = 0.5
+#: When a front wheel passes lambda_max, the road's friction is read from the peak force
+#: of the front wheels (frabs.abs.peak) this long [s] later: the force's low-pass and the
+#: tire's relaxation put the peak a little after the slip crossing.
+PEAK_DELAY = 0.02
+#: The peak read plus this names the road class (the class of friction nearest it): a
+#: class too low costs more than one too high (its T_bmax caps the deceleration, while
+#: the logic's cycles bound the excess of one too high), and the read sits a little
+#: below the true peak (low-pass, the filtered peak of a cycle).
+PEAK_BIAS = 0.05
+#: A class a failed probe reached may be probed again when, held at T_bmax with grip to
+#: spare, the front wheels slip less than this fraction of what they slipped when that
+#: probe was made: at the same torque a smaller slip means more friction (Magic Formula,
+#: rising branch), i.e. the road has changed since.
+UNBLOCK_SLIP = 0.8
 
 
 @nb.njit(cache=True, inline="always")
@@ -113,6 +144,69 @@ def _down(p, q, model):
         if int(p[AH.BETA_OF + q + j]) == model:
             return j
     return model
+
+
+@nb.njit(cache=True, inline="always")
+def _nearest(p, pa, q, mu):
+    """The model whose road class's friction is nearest ``mu``."""
+    best = 0
+    gap = 1e9
+    for j in range(q):
+        g = abs(pa[AP.ROADS + int(p[AH.BETA_OF + j]) * ROAD_FIELDS + RF.MU] - mu)
+        if g < gap:
+            gap = g
+            best = j
+    return best
+
+
+@nb.njit(cache=True)
+def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, hard):
+    """The peak-force rule: PEAK_DELAY after a front wheel passes lambda_max, the largest
+    friction the front wheels used over the last PEAK_WINDOW (:mod:`frabs.abs.peak`), plus
+    PEAK_BIAS, names the road class; a class below the selected one is taken at once
+    (several classes if need be), as a failed probe when the selected class came from one.
+    """
+    q = int(p[AH.Q])
+    pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
+    pk = p[int(p[AH.PEAK_AT]) :]
+    h = pa[AP.DT]
+    due = 0
+    for i in range(2):
+        w = s[AV.WHEELS + i * PW.N : AV.WHEELS + (i + 1) * PW.N]
+        used = peak_step(pk, w, meas[Meas.OMEGA_FL + i], command[i], meas[Meas.ACC])
+        peak_window(pk, w, used if hard else 0.0)
+        q_new = int(s_abs[3 * i])
+        engaged = s_abs[3 * i + 2] > 0.0
+        was_up = q_front[i] == RAISE or q_front[i] == HOLD_HIGH
+        crossed = engaged and (not engaged_front[i] or (q_new == LOWER and was_up))
+        if crossed and hard:
+            s[AV.PEAK_WAIT + i] = p[AH.PEAK_DELAY]
+        elif s[AV.PEAK_WAIT + i] > 0.0:
+            s[AV.PEAK_WAIT + i] -= h
+            if s[AV.PEAK_WAIT + i] <= 0.0:
+                s[AV.PEAK_WAIT + i] = 0.0
+                due += 1 << i
+    for i in range(2):
+        if not due & (1 << i):
+            continue
+        # both front wheels: on split friction the road is their mean, as for the oracle
+        left = peak_top(s[AV.WHEELS : AV.WHEELS + PW.N])
+        top = 0.5 * (left + peak_top(s[AV.WHEELS + PW.N : AV.WHEELS + 2 * PW.N]))
+        model = _nearest(p, pa, q, top + p[AH.PEAK_BIAS])
+        s[AV.PEAK_CLASS] = model
+        current = int(s_est[ES.SELECTED])
+        if model == current or meas[Meas.SPEED] < p[AH.FREEZE_SPEED]:
+            continue
+        if not _below(p, q, model, current):
+            continue  # a class up is the probes' to find: a capped torque shows no peak
+        if current == int(s[AV.PROBED]):
+            s[AV.BLOCKED] = current  # the probe failed
+        s[AV.PROBED] = -1.0
+        _select(p, s_abs, s_est, model)
+        s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
+        s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
+        s[AV.HOLD] = p[AH.PROBE_HOLD]
+        s[AV.SPARE] = 0.0
 
 
 @nb.njit(cache=True)
@@ -151,6 +245,10 @@ def adaptive_step(p, s, meas, requested, command, flags):
         s[AV.PROBED] = -1.0
         s[AV.BLOCKED] = -1.0
         s[AV.UPS] = 0.0
+        for i in range(2):
+            peak_forget(s[AV.WHEELS + i * PW.N : AV.WHEELS + (i + 1) * PW.N])
+        s[AV.PEAK_WAIT] = s[AV.PEAK_WAIT + 1] = 0.0
+        s[AV.PEAK_CLASS] = -1.0
         if p[AH.START] >= 0.0:
             _select(p, s_abs, s_est, int(p[AH.START]))
             s[AV.HOLD] = p[AH.PROBE_HOLD]  # the pedal's rise is a transition too
@@ -176,6 +274,8 @@ def adaptive_step(p, s, meas, requested, command, flags):
                     best = j
             if s_est[at + best] - s_est[at + before] > p[AH.DOUBT]:
                 model = best
+        if int(s[AV.PEAK_CLASS]) == before and _below(p, q, model, before):
+            model = before  # the last peak read names the selected class: it is right
         if model != before:
             if p[AH.ONE_DOWN] > 0.0 and _below(p, q, model, before):
                 model = _down(p, q, before)
@@ -189,7 +289,11 @@ def adaptive_step(p, s, meas, requested, command, flags):
         _select(p, s_abs, s_est, model)
     s[AV.COUNT] = count + 1
     s[AV.HOLD] = max(0.0, s[AV.HOLD] - h)
+    q_front = (int(s_abs[0]), int(s_abs[3]))
+    engaged_front = (s_abs[2] > 0.0, s_abs[5] > 0.0)
     abs_step(pa, s_abs, meas, requested, command, flags)
+    if p[AH.PEAK_DELAY] > 0.0:
+        _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, hard)
     # probe up: grip to spare at the front axle (which carries the braking)
     spare = hard
     for i in range(2):
@@ -197,15 +301,23 @@ def adaptive_step(p, s, meas, requested, command, flags):
         spare = spare and requested[i] > s_abs[3 * i + 1] + 1.0
     s[AV.SPARE] = s[AV.SPARE] + h if spare else 0.0
     current = int(s_est[ES.SELECTED])
+    base = AP.ROADS + int(s_abs[AS.SELECTED]) * ROAD_FIELDS
+    ratio = 0.5 * (s_abs[AS.SLIP] + s_abs[AS.SLIP + 1]) / pa[base + RF.SMAX_F]
+    s[AV.SPARE_SLIP] = s[AV.SPARE_SLIP] + ratio * h if spare else 0.0
     up = int(p[AH.BETA_OF + q + current])
     blocked = up == int(s[AV.BLOCKED])
     spare_time = p[AH.SPARE_TIME]
     if current == int(s[AV.PROBED]):  # the last probe found grip: there may be more
         spare_time = min(spare_time, p[AH.CHAIN_SPARE_TIME])
+    if blocked and p[AH.UNBLOCK_SLIP] > 0.0 and s[AV.SPARE] >= p[AH.CHAIN_SPARE_TIME]:
+        if s[AV.SPARE_SLIP] < p[AH.UNBLOCK_SLIP] * s[AV.PROBE_SLIP] * s[AV.SPARE]:
+            blocked = False  # less slip at the same torque than at the failed probe
+            spare_time = min(spare_time, s[AV.SPARE])
     if spare_time > 0.0 and s[AV.SPARE] >= spare_time and up >= 0 and not blocked:
         _select(p, s_abs, s_est, up)
         s[AV.PROBED] = up
         s[AV.UPS] += 1.0
+        s[AV.PROBE_SLIP] = ratio
         s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
         s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
         s[AV.SPARE] = 0.0
@@ -254,6 +366,9 @@ def adaptive_controller(
     doubt: float = DOUBT,
     one_down: bool = True,
     dump: float = ENGAGE_DUMP,
+    peak_delay: float = PEAK_DELAY,
+    peak_bias: float = PEAK_BIAS,
+    unblock_slip: float = UNBLOCK_SLIP,
     **estimator_options,
 ):
     """The adaptive ABS for the loop: Q road models (directories or loaded) and the betas.
@@ -307,9 +422,14 @@ def adaptive_controller(
     header[AH.FREEZE_SPEED] = freeze_speed
     header[AH.DOUBT] = doubt
     header[AH.ONE_DOWN] = 1.0 if one_down else 0.0
+    header[AH.PEAK_DELAY] = peak_delay
+    header[AH.PEAK_BIAS] = peak_bias
+    header[AH.UNBLOCK_SLIP] = unblock_slip
+    header[AH.PEAK_AT] = len(header) + len(pa) + len(ep)
     header[AH.BETA_OF : AH.BETA_OF + len(loaded)] = betas
     header[AH.BETA_OF + len(loaded) :] = up_of
     sa[AS.SELECTED] = betas[int(es[ES.SELECTED])]  # the estimator's initial choice
     state = np.concatenate([np.zeros(AV.N), sa, es])
-    state[AV.PROBED] = state[AV.BLOCKED] = -1.0
-    return Controller(kind=CTRL_ADAPTIVE, params=np.concatenate([header, pa, ep]), state=state)
+    state[AV.PROBED] = state[AV.BLOCKED] = state[AV.PEAK_CLASS] = -1.0
+    pk = pack_peak(vehicle, dt)
+    return Controller(kind=CTRL_ADAPTIVE, params=np.concatenate([header, pa, ep, pk]), state=state)

@@ -299,11 +299,13 @@ def generate_c(
     from frabs.abs.adaptive import AH, AV, adaptive_controller
     from frabs.abs.controller import AP, AS, RF
     from frabs.abs.params import load
+    from frabs.abs.peak import PK, PW
     from frabs.estimation import layout
     from frabs.estimation.layout import EP, ES, MF, NF
     from frabs.estimation.pack import load_models, model_infos
     from frabs.vehicle.measurements import Meas
     from frabs.vehicle.params import VehicleParams
+    from frabs.vehicle.tire import MF as TIRE
 
     loaded = load_models(models)
     infos = model_infos(loaded)
@@ -338,7 +340,9 @@ def generate_c(
         f"Adaptive rules: start model {int(p[AH.START])}, spare time {p[AH.SPARE_TIME]:g} s "
         f"(chained {p[AH.CHAIN_SPARE_TIME]:g} s), probe hold {p[AH.PROBE_HOLD]:g} s, "
         f"one class down {'on' if p[AH.ONE_DOWN] > 0 else 'off'}, doubt {p[AH.DOUBT]:g}, "
-        f"freeze below {p[AH.FREEZE_SPEED]:g} m/s; wheel radius {vehicle.wheel_radius:g} m",
+        f"freeze below {p[AH.FREEZE_SPEED]:g} m/s, peak read {p[AH.PEAK_DELAY]:g} s after a "
+        f"crossing (bias {p[AH.PEAK_BIAS]:g}), unblock below {p[AH.UNBLOCK_SLIP]:g} of the "
+        f"probe's slip; wheel radius {vehicle.wheel_radius:g} m",
     ]
     banner_text = "\n".join(" * " + _comment_safe(line) for line in banner)
     meas_enum = f"#define FRABS_N_MEAS {len(Meas)}\n" + _int_enum("FRABS_MEAS_", Meas)
@@ -369,6 +373,9 @@ def generate_c(
             ("MF_", MF),
             ("NF_", NF),
             ("ES_", ES),
+            ("PK_", PK),
+            ("PW_", PW),
+            ("TIRE_", TIRE),
         )
     )
     net_integers, net_doubles = _net_constants(loaded, int(ep[EP.RING]))

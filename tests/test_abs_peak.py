@@ -1,0 +1,65 @@
+"""The peak-force friction estimator of the adaptive ABS (frabs.abs.peak)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from frabs.abs.peak import PK, PW, pack_peak, peak_forget, peak_step, peak_top, peak_window
+from frabs.vehicle.params import G, VehicleParams, tire_table
+from frabs.vehicle.tire import peak_forces
+
+CAR = VehicleParams()
+DT = 1e-3
+
+
+def _drive_wheel(force_n, torque_nm, decel, steps=600):
+    """A front wheel braked at a steady torque while the road pushes it with ``force_n``:
+    its speed follows the spin balance J dw/dt = -T + r F (the brake torque already settled)."""
+    pk = pack_peak(CAR, DT)
+    w = np.zeros(PW.N)
+    w[PW.TORQUE] = torque_nm  # the brake's lag has settled
+    omega = 80.0
+    rate = (-torque_nm + CAR.wheel_radius * force_n) / CAR.wheel_inertia_front
+    used = 0.0
+    for _ in range(steps):
+        omega += rate * DT
+        used = peak_step(pk, w, omega, torque_nm, -decel)
+    return pk, w, used
+
+
+@pytest.mark.parametrize("force_n", [1200.0, 3000.0, 5200.0])
+def test_the_friction_used_is_the_spin_balance_force_over_the_tire_peak_force(force_n):
+    decel = 6.0
+    pk, w, used = _drive_wheel(force_n, torque_nm=1500.0, decel=decel)
+    load = pk[PK.STATIC_LOAD] + pk[PK.TRANSFER] * decel  # settled load transfer
+    dx, _ = peak_forces(load, 1.0, tire_table(CAR)[0])
+    assert w[PW.FORCE] == pytest.approx(force_n, rel=1e-3)
+    assert used == pytest.approx(force_n / dx, rel=1e-3)
+
+
+def test_the_load_is_the_static_share_plus_the_transfer_of_the_deceleration():
+    pk = pack_peak(CAR, DT)
+    static = 0.5 * CAR.mass * G * CAR.front_axle_share
+    assert pk[PK.STATIC_LOAD] == pytest.approx(static)
+    _, w, _ = _drive_wheel(2000.0, 1000.0, decel=8.0, steps=3000)
+    transfer = 0.5 * CAR.mass * 8.0 * CAR.cog_height / CAR.wheelbase
+    assert w[PW.LOAD] == pytest.approx(static + transfer, rel=1e-6)
+
+
+def test_the_window_holds_the_largest_friction_for_half_to_one_window():
+    pk = pack_peak(CAR, DT)
+    w = np.zeros(PW.N)
+    half = round(0.5 * pk[PK.WINDOW] / DT)
+    peak_window(pk, w, 0.6)
+    for _ in range(half - 2):
+        peak_window(pk, w, 0.2)
+    assert peak_top(w) == 0.6  # still in the current half-window
+    for _ in range(half):
+        peak_window(pk, w, 0.2)
+    assert peak_top(w) == 0.6  # moved to the half-window before
+    for _ in range(half):
+        peak_window(pk, w, 0.2)
+    assert peak_top(w) == 0.2  # forgotten after at most a whole window
+    peak_forget(w)
+    assert peak_top(w) == 0.0
