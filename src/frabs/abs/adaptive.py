@@ -103,8 +103,9 @@ FREEZE_SPEED = 6.0
 #: MSPRT only: with ``method="wta"`` there are no saliences and the rule never fires.
 DOUBT = 0.5
 #: When a front wheel passes lambda_max, the road's friction is read from the peak force
-#: of the front wheels (frabs.abs.peak) this long [s] later: the force's low-pass and the
-#: tire's relaxation put the peak a little after the slip crossing.
+#: of the front wheels (frabs.abs.peak) this long [s] later: the force's 20 ms low-pass
+#: and the tire's relaxation put the peak a little after the slip crossing (read after
+#: 5 ms, the first cycle of a braking reads too low a friction, docs/abs.md).
 PEAK_DELAY = 0.02
 #: The peak read plus this names the road class (the class of friction nearest it): a
 #: class too low costs more than one too high (its T_bmax caps the deceleration, while
