@@ -10,6 +10,11 @@ step with the beta in force.
 
 Model i is mapped to the beta of the road of the same name in the ABS
 parameters, or to the road class nearest its friction label.
+
+On top of the paper's scheme the ABS reads the road from its own cycles: each
+time a front wheel passes lambda_max, the peak friction the front wheels used
+(:mod:`frabs.abs.peak`) names the road class, which the MSPRT, reading the nets'
+acceleration, sees only several Ts later (docs/abs.md, rule 8).
 """
 
 from __future__ import annotations
@@ -232,7 +237,11 @@ def adaptive_step(p, s, meas, requested, command, flags):
       CHAIN_SPARE_TIME. When the estimator steps back down from a class a probe
       reached, the probe failed: no more probing up to that class in this braking
       (on a road between two classes the loop would otherwise oscillate between
-      them, losing grip at each excursion).
+      them, losing grip at each excursion), unless the front wheels at T_bmax slip
+      less than UNBLOCK_SLIP of what they slipped at that probe (the road changed);
+    * peak force (:func:`_peak_rule`): the peak friction of the front wheels' last
+      cycles names the road class; a lower one is taken at once, and while it names
+      the selected class the estimator may not step below it.
     """
     q = int(p[AH.Q])
     pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
