@@ -63,3 +63,31 @@ def test_the_window_holds_the_largest_friction_for_half_to_one_window():
     assert peak_top(w) == 0.2  # forgotten after at most a whole window
     peak_forget(w)
     assert peak_top(w) == 0.0
+
+
+def test_a_step_down_holds_engaged_wheels_at_the_new_class_bottom_line():
+    """After the peak read steps down, an engaged wheel above the new class's T_bmin holds
+    there (HOLD_LOW) instead of releasing on the old cycle's deep slip; a wheel already
+    below it, or not engaged, keeps its torque."""
+    from frabs.abs.adaptive import _settle_low
+    from frabs.abs.controller import AS, pack
+    from frabs.abs.fsm import HOLD_LOW, LOWER
+    from frabs.abs.params import load
+
+    params = load()
+    pa, s_abs = pack(params, select="adaptive", fixed_road=None, radius=0.3, dt=DT)
+    snow = params.roads[params.index("snow")]
+    s_abs[AS.SELECTED] = params.index("snow")
+    wheels = [  # (q, torque, engaged)
+        (LOWER, 1500.0, 1.0),
+        (LOWER, 0.5 * snow.front.t_min, 1.0),
+        (LOWER, 1200.0, 1.0),
+        (LOWER, 1200.0, 0.0),
+    ]
+    for i, (q, torque, engaged) in enumerate(wheels):
+        s_abs[3 * i : 3 * i + 3] = q, torque, engaged
+    _settle_low(pa, s_abs)
+    assert (s_abs[0], s_abs[1]) == (HOLD_LOW, snow.front.t_min)
+    assert (s_abs[3], s_abs[4]) == (LOWER, 0.5 * snow.front.t_min)
+    assert (s_abs[6], s_abs[7]) == (HOLD_LOW, snow.rear.t_min)
+    assert (s_abs[9], s_abs[10]) == (LOWER, 1200.0)

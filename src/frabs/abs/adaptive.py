@@ -31,6 +31,7 @@ from frabs.abs.fsm import (
     DEEP_SLIP,
     GUARD_RATE_FACTOR,
     HOLD_HIGH,
+    HOLD_LOW,
     LOWER,
     RAISE,
     RECOVERY_SLIP_CAP,
@@ -165,6 +166,19 @@ def _nearest(p, pa, q, mu):
     return best
 
 
+@nb.njit(cache=True, inline="always")
+def _settle_low(pa, s_abs):
+    """After a step down: each engaged wheel above the new class's T_bmin holds there
+    until it recovers, instead of releasing at the deep slip of the old class's cycle
+    (which the new, smaller lambda_max reads as a wheel going and dumps to almost nothing)."""
+    base = AP.ROADS + int(s_abs[AS.SELECTED]) * ROAD_FIELDS
+    for i in range(4):
+        t_min = pa[base + (RF.TMIN_F if i < 2 else RF.TMIN_R)]
+        if s_abs[3 * i + 2] > 0.0 and s_abs[3 * i + 1] > t_min:
+            s_abs[3 * i + 1] = t_min
+            s_abs[3 * i] = HOLD_LOW
+
+
 @nb.njit(cache=True)
 def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, hard):
     """The peak-force rule: PEAK_DELAY after a front wheel passes lambda_max, the largest
@@ -209,6 +223,7 @@ def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, ha
             s[AV.BLOCKED] = current  # the probe failed
         s[AV.PROBED] = -1.0
         _select(p, s_abs, s_est, model)
+        _settle_low(pa, s_abs)
         s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
         s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
         s[AV.HOLD] = p[AH.PROBE_HOLD]
