@@ -190,7 +190,7 @@ def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, ha
     pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
     pk = p[int(p[AH.PEAK_AT]) :]
     h = pa[AP.DT]
-    due = 0
+    due = False
     for i in range(2):
         w = s[AV.WHEELS + i * PW.N : AV.WHEELS + (i + 1) * PW.N]
         used = peak_step(pk, w, meas[Meas.OMEGA_FL + i], command[i], meas[Meas.ACC])
@@ -205,29 +205,29 @@ def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, ha
             s[AV.PEAK_WAIT + i] -= h
             if s[AV.PEAK_WAIT + i] <= 0.0:
                 s[AV.PEAK_WAIT + i] = 0.0
-                due += 1 << i
-    for i in range(2):
-        if not due & (1 << i):
-            continue
-        # both front wheels: on split friction the road is their mean, as for the oracle
-        left = peak_top(s[AV.WHEELS : AV.WHEELS + PW.N])
-        top = 0.5 * (left + peak_top(s[AV.WHEELS + PW.N : AV.WHEELS + 2 * PW.N]))
-        model = _nearest(p, pa, q, top + p[AH.PEAK_BIAS])
-        s[AV.PEAK_CLASS] = model
-        current = int(s_est[ES.SELECTED])
-        if model == current or meas[Meas.SPEED] < p[AH.FREEZE_SPEED]:
-            continue
-        if not _below(p, q, model, current):
-            continue  # a class up is the probes' to find: a capped torque shows no peak
-        if current == int(s[AV.PROBED]):
-            s[AV.BLOCKED] = current  # the probe failed
-        s[AV.PROBED] = -1.0
-        _select(p, s_abs, s_est, model)
-        _settle_low(pa, s_abs)
-        s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
-        s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
-        s[AV.HOLD] = p[AH.PROBE_HOLD]
-        s[AV.SPARE] = 0.0
+                due = True
+    if not due:
+        return
+    # one read for both front wheels: on split friction the road is their mean, as for
+    # the oracle (so a second wheel due in the same step would read the same)
+    left = peak_top(s[AV.WHEELS : AV.WHEELS + PW.N])
+    top = 0.5 * (left + peak_top(s[AV.WHEELS + PW.N : AV.WHEELS + 2 * PW.N]))
+    model = _nearest(p, pa, q, top + p[AH.PEAK_BIAS])
+    s[AV.PEAK_CLASS] = model
+    current = int(s_est[ES.SELECTED])
+    if model == current or meas[Meas.SPEED] < p[AH.FREEZE_SPEED]:
+        return
+    if not _below(p, q, model, current):
+        return  # a class up is the probes' to find: a capped torque shows no peak
+    if current == int(s[AV.PROBED]):
+        s[AV.BLOCKED] = current  # the probe failed
+    s[AV.PROBED] = -1.0
+    _select(p, s_abs, s_est, model)
+    _settle_low(pa, s_abs)
+    s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
+    s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
+    s[AV.HOLD] = p[AH.PROBE_HOLD]
+    s[AV.SPARE] = 0.0
 
 
 @nb.njit(cache=True)

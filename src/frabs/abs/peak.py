@@ -61,11 +61,10 @@ class PW(IntEnum):
     OMEGA = 1  # [rad/s] wheel speed at the last step (0: none yet)
     FORCE = 2  # [N] low-passed braking force
     LOAD = 3  # [N] estimated vertical load
-    USED = 4  # [-] friction used now: force over the tire's peak force at friction 1
-    MAX_NOW = 5  # [-] largest friction used in the current half-window
-    MAX_BEFORE = 6  # [-] ... in the half-window before
-    AGE = 7  # [s] age of the current half-window
-    N = 8
+    MAX_NOW = 4  # [-] largest friction used in the current half-window
+    MAX_BEFORE = 5  # [-] ... in the half-window before
+    AGE = 6  # [s] age of the current half-window
+    N = 7
 
 
 def pack_peak(vehicle, dt: float) -> np.ndarray:
@@ -102,8 +101,7 @@ def peak_step(pk, w, omega, command, acc):
     w[PW.OMEGA] = omega
     w[PW.FORCE] += (force - w[PW.FORCE]) * min(1.0, h / pk[PK.FILTER])
     dx, _ = peak_forces(w[PW.LOAD], 1.0, pk[PK.TIRE :])
-    w[PW.USED] = w[PW.FORCE] / max(dx, 1.0)
-    return w[PW.USED]
+    return w[PW.FORCE] / max(dx, 1.0)  # the force over the tire's peak force at friction 1
 
 
 @nb.njit(cache=True, inline="always")
