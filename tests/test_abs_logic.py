@@ -11,7 +11,17 @@ from hypothesis import strategies as st
 
 from frabs.abs import params as abs_params
 from frabs.abs.controller import AS, abs_step, pack
-from frabs.abs.fsm import HOLD_HIGH, HOLD_LOW, LOWER, RAISE, RECOVERY_SLIP_CAP, fsm_step
+from frabs.abs.fsm import (
+    GUARD_RATE_FACTOR,
+    HOLD_HIGH,
+    HOLD_LOW,
+    LOCKED_SLIP,
+    LOWER,
+    RAISE,
+    RECOVERY_SLIP_CAP,
+    fsm_step,
+    will_lock,
+)
 from frabs.abs.manifold import axle_manifolds, manifold
 from frabs.abs.slip import SLIP_TOLERANCE, braking_slip, reference_step
 from frabs.errors import FrabsError
@@ -96,6 +106,45 @@ def test_recovery_hold_stops_the_release_once_the_wheel_comes_back():
     assert low[-1] == 900.0
     _, high = run_fsm(slow, q=LOWER, torque=1500.0, recovery=RECOVERY_SLIP_CAP)
     assert high[20] > 1000.0 and high[-1] == pytest.approx(1000.0)
+
+
+CAR = VehicleParams()
+LAG = CAR.brake_delay + CAR.brake_time_constant
+
+
+def test_a_locked_wheel_means_the_same_to_the_abs_and_to_the_statistics():
+    from frabs.vehicle._loop import LOCK_SLIP
+
+    assert LOCKED_SLIP == LOCK_SLIP
+
+
+def test_will_lock_tells_a_cycle_overshoot_from_a_road_falling_away():
+    """Figures measured in closed loop (docs/abs.md, the fast release): a front wheel just
+    past the peak of a cycle carries ~180 N m beyond the road's torque, one whose road fell
+    from 1.0 to 0.25 ~1600 N m; a rear wheel (three times the spin inertia) ~800 N m,
+    which decelerates it three times slower."""
+    r, jf, jr = CAR.wheel_radius, CAR.wheel_inertia_front, CAR.wheel_inertia_rear
+    assert not will_lock(0.12, 11.0, 180.0, jf, r, 7500.0, LAG)
+    assert will_lock(0.24, 22.5, 1600.0, jf, r, 7500.0, LAG)
+    assert not will_lock(0.23, 21.8, 800.0, jr, r, 5000.0, LAG)  # not yet: 110 ms to lock
+    assert will_lock(0.4, 21.8, 800.0, jr, r, 5000.0, LAG)
+    assert not will_lock(0.5, 20.0, 0.0, jf, r, 7500.0, LAG)  # no excess: the wheel holds
+    assert not will_lock(0.5, 20.0, -300.0, jf, r, 7500.0, LAG)  # it spins back up
+    # the same excess locks a slower wheel sooner, and a wheel nearer the lock sooner
+    assert will_lock(0.12, 5.0, 300.0, jf, r, 7500.0, LAG)
+    assert not will_lock(0.12, 30.0, 300.0, jf, r, 7500.0, LAG)
+    assert will_lock(0.9, 30.0, 300.0, jf, r, 7500.0, LAG)
+
+
+def test_the_fast_release_dumps_only_a_wheel_that_would_lock():
+    def lower(locking):
+        return fsm_step(
+            LOWER, 1500.0, 0.4, 2600.0, 2000.0, 1000.0, 0.08, 0.15, RATE, H,
+            GUARD_RATE_FACTOR, 2.0, 0.0, 5.0, locking,
+        )[1]  # fmt: skip
+
+    assert lower(False) == pytest.approx(1500.0 - RATE * H)
+    assert lower(True) == pytest.approx(1500.0 - GUARD_RATE_FACTOR * RATE * H)
 
 
 @settings(max_examples=100, deadline=None)

@@ -426,6 +426,7 @@ def adaptive_controller(
         deep=deep,
         recovery=recovery,
         dump=dump,
+        vehicle=vehicle,
     )
     betas = [beta_index(params, m.config.road_name, m.config.road_mu) for m in loaded]
     mus = [m.config.road_mu for m in loaded]

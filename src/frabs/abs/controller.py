@@ -22,7 +22,7 @@ from enum import IntEnum
 import numba as nb
 import numpy as np
 
-from frabs.abs.fsm import HOLD_LOW, fsm_step
+from frabs.abs.fsm import HOLD_LOW, fsm_step, will_lock
 from frabs.abs.params import AbsParams
 from frabs.abs.slip import SOURCE_ESTIMATED, SOURCES, braking_slip, reference_step
 from frabs.errors import FrabsError
@@ -41,6 +41,18 @@ REQUEST_MIN = 1.0
 #: production ABS cycle likewise scales with the pressure at which the wheel went
 #: unstable (Bosch, *Automotive Handbook*, ABS control cycle).
 ENGAGE_DUMP = 0.7
+#: Low-pass of each wheel's measured angular acceleration [s] (the fast release's input):
+#: takes the differentiated sensor noise (sigma 0.05 rad/s at 1 kHz, ~70 rad/s^2) down to
+#: ~20 rad/s^2, a twentieth of what a wheel whose road fell away shows.
+OMEGA_RATE_FILTER_TIME = 0.005
+#: Below this speed [m/s] the fast release stays off: the wheel-tire torsional mode swings
+#: the measured rim speed by up to 0.2 of slip at 4 m/s, and its acceleration reads as a
+#: wheel going to lock (the brake regulations tolerate lock below 15 km/h anyway).
+FAST_RELEASE_SPEED = 6.0
+#: Above FAST_RELEASE_SPEED a slip beyond this is released fast whether or not the wheel
+#: would lock: deep past the peak the tire's side force is gone (Pacejka, *Tire and Vehicle
+#: Dynamics*, combined slip), and the paper's ABS keeps the slip within 0.3.
+FAST_RELEASE_SLIP = 0.25
 
 
 class AP(IntEnum):
@@ -58,8 +70,12 @@ class AP(IntEnum):
     DEEP = 9  # slip multiple of lambda_max that triggers it (0: off, the paper's logic)
     RECOVERY = 10  # slip cap of the recovery hold, multiple of lambda_max (0: off)
     DUMP = 11  # engagement: dump to at most this fraction of the torque that locked (0: off)
-    N_ROADS = 12
-    ROADS = 13
+    INERTIA_FRONT = 12  # [kg m^2] spin inertia of a front wheel (the fast release's)
+    INERTIA_REAR = 13  # [kg m^2] ... of a rear wheel, with its share of the driveline
+    BRAKE_LAG = 14  # [s] brake delay plus time constant
+    FAST_SPEED = 15  # [m/s] the fast release acts above this speed
+    N_ROADS = 16
+    ROADS = 17
 
 
 class RF(IntEnum):
@@ -86,7 +102,9 @@ class AS(IntEnum):
     SELECTED = 13  # index of the beta in use
     V_MEAS = 14  # [m/s] measured speed, low-passed over SPEED_FILTER_TIME
     SLIP = 15  # [-] braking slip of each wheel at the last step (4 values)
-    N = 19
+    OMEGA = 19  # [rad/s] measured speed of each wheel at the last step (4 values)
+    OMEGA_RATE = 23  # [rad/s^2] its derivative, low-passed over OMEGA_RATE_FILTER_TIME (4)
+    N = 27
 
 
 @nb.njit(cache=True)
@@ -130,6 +148,21 @@ def abs_step(p, s, meas, requested, command, flags):
         slip = braking_slip(omegas[i], radius, speed)
         slip_rate = (slip - s[AS.SLIP + i]) / h
         s[AS.SLIP + i] = slip
+        if s[AS.OMEGA + i] == 0.0:
+            s[AS.OMEGA + i] = omegas[i]
+        rate_now = (omegas[i] - s[AS.OMEGA + i]) / h
+        s[AS.OMEGA + i] = omegas[i]
+        s[AS.OMEGA_RATE + i] += (rate_now - s[AS.OMEGA_RATE + i]) * min(
+            1.0, h / OMEGA_RATE_FILTER_TIME
+        )
+        locking = False
+        if p[AP.DEEP] > 0.0 and speed > p[AP.FAST_SPEED]:
+            inertia = p[AP.INERTIA_FRONT] if front else p[AP.INERTIA_REAR]
+            # the torque beyond what the road takes, from the spin balance
+            excess = inertia * (meas[Meas.ACC] / radius - s[AS.OMEGA_RATE + i])
+            locking = slip > FAST_RELEASE_SLIP or will_lock(
+                slip, speed, excess, inertia, radius, rate, p[AP.BRAKE_LAG]
+            )
         q = int(s[3 * i])
         torque = s[3 * i + 1]
         engaged = s[3 * i + 2] > 0.0
@@ -158,6 +191,7 @@ def abs_step(p, s, meas, requested, command, flags):
                 p[AP.DEEP],
                 p[AP.RECOVERY],
                 slip_rate,
+                locking,
             )
             command[i] = torque
             if front:
@@ -186,12 +220,14 @@ def pack(
     deep: float = 0.0,
     recovery: float = 0.0,
     dump: float = 0.0,
+    vehicle=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The parameter and state arrays of the loop's ABS controller.
 
-    ``guard``, ``deep``: the FSM's fast release; ``recovery``: its recovery hold; ``dump``:
-    the engagement's dump, a fraction of the torque that locked (all off by default: the
-    paper's logic; see :mod:`frabs.abs.fsm` and ENGAGE_DUMP).
+    ``guard``, ``deep``: the FSM's fast release (which needs ``vehicle``'s wheel inertias
+    and brake lag); ``recovery``: its recovery hold; ``dump``: the engagement's dump, a
+    fraction of the torque that locked (all off by default: the paper's logic; see
+    :mod:`frabs.abs.fsm` and ENGAGE_DUMP).
     """
     choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
     if select not in choices:
@@ -209,6 +245,13 @@ def pack(
     p[AP.DEEP] = deep
     p[AP.RECOVERY] = recovery
     p[AP.DUMP] = dump
+    if deep > 0.0:
+        if vehicle is None:
+            raise FrabsError("the fast release needs the vehicle's wheel inertias and brake lag")
+        p[AP.INERTIA_FRONT] = vehicle.wheel_inertia_front
+        p[AP.INERTIA_REAR] = vehicle.wheel_inertia_rear
+        p[AP.BRAKE_LAG] = vehicle.brake_delay + vehicle.brake_time_constant
+        p[AP.FAST_SPEED] = FAST_RELEASE_SPEED
     p[AP.N_ROADS] = len(params.roads)
     for j, road in enumerate(params.roads):
         b = AP.ROADS + j * ROAD_FIELDS

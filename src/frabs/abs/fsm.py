@@ -19,10 +19,11 @@ lambda_max} is, including a beta changed in the middle of a cycle:
   wheel locked (holding low with such a slip lowers again);
 * ``deep`` (the adaptive ABS, whose beta may be too high for the road until
   the estimator has caught up): while the slip exceeds ``deep`` times
-  lambda_max the torque falls at ``guard`` times k, as a modulator's dump
-  valve does. The standard ABS keeps the paper's single rate k (deep = 0),
-  so a beta much too high for the road still locks its wheels for a while,
-  as in the paper's Table 4;
+  lambda_max and the wheel is ``locking`` (:func:`will_lock`: it would lock
+  before lowering at k could relieve it), the torque falls at ``guard`` times
+  k, as a modulator's dump valve does. The standard ABS keeps the paper's
+  single rate k (deep = 0), so a beta much too high for the road still locks
+  its wheels for a while, as in the paper's Table 4;
 * ``recovery`` (the adaptive ABS as well): below T_bmin the torque stops
   falling as soon as the wheel recovers (its slip falls, or rises slower than
   RECOVERY_SLIP_RATE while below RECOVERY_SLIP_CAP times lambda_max). With a
@@ -53,6 +54,29 @@ DEEP_SLIP = 2.0
 RECOVERY_SLIP_RATE = 2.0
 #: ... unless the slip is beyond this multiple of lambda_max (then only a falling slip holds).
 RECOVERY_SLIP_CAP = 4.0
+#: A braking slip beyond this is a locked wheel (the simulator's lock statistics,
+#: frabs.vehicle._loop.LOCK_SLIP, use the same).
+LOCKED_SLIP = 0.95
+
+
+@nb.njit(cache=True, inline="always")
+def will_lock(slip, speed, excess, inertia, radius, rate, lag):
+    """Whether a wheel beyond the peak would lock before lowering its torque at the
+    logic's rate ``rate`` [N m/s] could relieve it.
+
+    ``excess`` [N m] is the brake torque beyond what the road takes, from the wheel's spin
+    balance (Savaresi & Tanelli, *Active Braking Control Systems Design for Vehicles*,
+    2010, eq. 2.1): J (a/r - dw/dt), with a the car's acceleration. It decelerates the
+    tread by ``excess * radius / inertia`` [m/s^2] more than the car, so the slip reaches
+    LOCKED_SLIP after (LOCKED_SLIP - slip) * speed / that; lowering at k takes the brake's
+    ``lag`` [s] plus excess / k to remove it. A wheel just past the peak (a small excess:
+    the normal overshoot of a cycle) waits for the logic; one whose road fell away under a
+    torque far above its peak (a step down, a probe too high) is dumped.
+    """
+    if excess <= 0.0:
+        return False
+    decel = excess * radius / inertia
+    return (LOCKED_SLIP - slip) * speed < decel * (lag + excess / rate)
 
 
 @nb.njit(cache=True, inline="always")
@@ -78,6 +102,7 @@ def fsm_step(
     deep=0.0,
     recovery=0.0,
     slip_rate=0.0,
+    locking=True,
 ):
     """One step of the four-state logic.
 
@@ -98,12 +123,14 @@ def fsm_step(
     h : float
         Step [s].
     guard, deep : float
-        The fast release: at ``guard`` times ``rate`` while ``slip > deep * slip_max``
-        (``deep = 0``: off, the paper's logic).
+        The fast release: at ``guard`` times ``rate`` while ``slip > deep * slip_max`` and
+        ``locking`` (``deep = 0``: off, the paper's logic).
     recovery : float
         The recovery hold's slip cap, a multiple of ``slip_max`` (0: off, the paper's logic).
     slip_rate : float
         d|lambda|/dt [1/s] over the last step (the recovery hold's input).
+    locking : bool
+        Whether the wheel would lock before lowering at ``rate`` relieves it (:func:`will_lock`).
 
     Returns
     -------
@@ -124,7 +151,7 @@ def fsm_step(
             q = RAISE
     elif q == LOWER:
         step = rate * h
-        if deep > 0.0 and slip > deep * slip_max:
+        if deep > 0.0 and slip > deep * slip_max and locking:
             step *= guard  # deep slip: the beta is too high for the road, dump fast
         if recovery > 0.0 and torque <= t_min and _recovering(slip, slip_rate, slip_max, recovery):
             step = 0.0  # the wheel is coming back: lowering further only loses braking

@@ -406,6 +406,13 @@ def generate_c(
         ("SLIP_SPEED_FLOOR", slip.SLIP_SPEED_FLOOR, "[m/s] slip speed floor"),
         ("SLIP_TOLERANCE", slip.SLIP_TOLERANCE, "[m/s] speed band the slip ignores"),
         ("RECOVERY_SLIP_RATE", fsm.RECOVERY_SLIP_RATE, "[1/s] recovery hold: slip rise allowed"),
+        ("LOCKED_SLIP", fsm.LOCKED_SLIP, "[-] a locked wheel's slip"),
+        ("FAST_RELEASE_SLIP", controller.FAST_RELEASE_SLIP, "[-] fast release beyond"),
+        (
+            "OMEGA_RATE_FILTER_TIME",
+            controller.OMEGA_RATE_FILTER_TIME,
+            "[s] wheel acceleration low-pass",
+        ),
         ("REFERENCE_GAIN", slip.REFERENCE_GAIN, "[1/s] speed reference pull"),
         ("REFERENCE_MAX_RISE", slip.REFERENCE_MAX_RISE, "[m/s^2] speed reference rise"),
     ]
