@@ -136,15 +136,37 @@ def test_will_lock_tells_a_cycle_overshoot_from_a_road_falling_away():
     assert will_lock(0.9, 30.0, 300.0, jf, r, 7500.0, LAG)
 
 
-def test_the_fast_release_dumps_only_a_wheel_that_would_lock():
-    def lower(locking):
-        return fsm_step(
-            LOWER, 1500.0, 0.4, 2600.0, 2000.0, 1000.0, 0.08, 0.15, RATE, H,
-            GUARD_RATE_FACTOR, 2.0, 0.0, 5.0, locking,
-        )[1]  # fmt: skip
+def _release_per_step(slip, omega_rate, speed=20.0):
+    """Torque the adaptive ABS's fast release takes off the front-left wheel in one step,
+    after 30 ms of that wheel decelerating at ``omega_rate`` [rad/s^2] from ``slip``."""
+    params = abs_params.load()
+    p, s = pack(
+        params, select="fixed", fixed_road="dry", radius=CAR.wheel_radius, dt=H,
+        guard=GUARD_RATE_FACTOR, deep=2.0, vehicle=CAR,
+    )  # fmt: skip
+    command, flags = np.zeros(4), np.zeros(3)
+    request = np.array([3000.0, 3000.0, 1450.0, 1450.0])
+    omegas = np.full(4, speed / CAR.wheel_radius)
+    omegas[0] *= 1.0 - slip
+    s[0], s[1], s[2] = LOWER, 2900.0, 1.0  # front-left engaged, lowering
+    torques = []
+    for _ in range(30):
+        abs_step(p, s, measurement(speed, omegas), request, command, flags)
+        torques.append(command[0])
+        omegas[0] += omega_rate * H
+    return (torques[-2] - torques[-1]) / (params.rate_front * H)
 
-    assert lower(False) == pytest.approx(1500.0 - RATE * H)
-    assert lower(True) == pytest.approx(1500.0 - GUARD_RATE_FACTOR * RATE * H)
+
+def test_the_fast_release_dumps_a_wheel_that_would_lock_and_eases_a_deep_slip():
+    """Dry beta (2 lambda_max = 0.23): a wheel whose speed falls at 1600 rad/s^2 (its road
+    fell away) is released at 8 k, a deep slip that holds still at 3 k, a slip past the
+    peak but under the ceiling at k (a cycle's overshoot), and below 6 m/s only at k."""
+    from frabs.abs.controller import CEILING_RATE_FACTOR, CEILING_SLIP
+
+    assert _release_per_step(0.235, -1600.0) == pytest.approx(GUARD_RATE_FACTOR)
+    assert _release_per_step(CEILING_SLIP + 0.05, 0.0) == pytest.approx(CEILING_RATE_FACTOR)
+    assert _release_per_step(0.235, 0.0) == pytest.approx(1.0)
+    assert _release_per_step(0.235, -1600.0, speed=5.0) == pytest.approx(1.0)
 
 
 @settings(max_examples=100, deadline=None)

@@ -49,10 +49,13 @@ OMEGA_RATE_FILTER_TIME = 0.005
 #: the measured rim speed by up to 0.2 of slip at 4 m/s, and its acceleration reads as a
 #: wheel going to lock (the brake regulations tolerate lock below 15 km/h anyway).
 FAST_RELEASE_SPEED = 6.0
-#: Above FAST_RELEASE_SPEED a slip beyond this is released fast whether or not the wheel
-#: would lock: deep past the peak the tire's side force is gone (Pacejka, *Tire and Vehicle
-#: Dynamics*, combined slip), and the paper's ABS keeps the slip within 0.3.
-FAST_RELEASE_SLIP = 0.25
+#: Above FAST_RELEASE_SPEED a slip beyond this is released faster than k (by
+#: CEILING_RATE_FACTOR) even when the wheel would not lock: deep past the peak the tire's
+#: side force is gone (Pacejka, *Tire and Vehicle Dynamics*, combined slip), and the
+#: paper's ABS keeps the slip within 0.3. Gentler than the lock release: the brake's lag
+#: carries a dump on; at GUARD_RATE_FACTOR the cycle falls to almost no torque (docs/abs.md).
+CEILING_SLIP = 0.25
+CEILING_RATE_FACTOR = 3.0
 
 
 class AP(IntEnum):
@@ -155,14 +158,15 @@ def abs_step(p, s, meas, requested, command, flags):
         s[AS.OMEGA_RATE + i] += (rate_now - s[AS.OMEGA_RATE + i]) * min(
             1.0, h / OMEGA_RATE_FILTER_TIME
         )
-        locking = False
+        guard = 1.0  # the fast release's rate factor for this wheel now (1: none)
         if p[AP.DEEP] > 0.0 and speed > p[AP.FAST_SPEED]:
             inertia = p[AP.INERTIA_FRONT] if front else p[AP.INERTIA_REAR]
             # the torque beyond what the road takes, from the spin balance
             excess = inertia * (meas[Meas.ACC] / radius - s[AS.OMEGA_RATE + i])
-            locking = slip > FAST_RELEASE_SLIP or will_lock(
-                slip, speed, excess, inertia, radius, rate, p[AP.BRAKE_LAG]
-            )
+            if will_lock(slip, speed, excess, inertia, radius, rate, p[AP.BRAKE_LAG]):
+                guard = p[AP.GUARD]
+            elif slip > CEILING_SLIP:
+                guard = CEILING_RATE_FACTOR
         q = int(s[3 * i])
         torque = s[3 * i + 1]
         engaged = s[3 * i + 2] > 0.0
@@ -187,11 +191,10 @@ def abs_step(p, s, meas, requested, command, flags):
                 s_max,
                 rate,
                 h,
-                p[AP.GUARD],
+                guard,
                 p[AP.DEEP],
                 p[AP.RECOVERY],
                 slip_rate,
-                locking,
             )
             command[i] = torque
             if front:

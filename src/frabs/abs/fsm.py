@@ -19,9 +19,10 @@ lambda_max} is, including a beta changed in the middle of a cycle:
   wheel locked (holding low with such a slip lowers again);
 * ``deep`` (the adaptive ABS, whose beta may be too high for the road until
   the estimator has caught up): while the slip exceeds ``deep`` times
-  lambda_max and the wheel is ``locking`` (:func:`will_lock`: it would lock
-  before lowering at k could relieve it), the torque falls at ``guard`` times
-  k, as a modulator's dump valve does. The standard ABS keeps the paper's
+  lambda_max the torque falls at ``guard`` times k, as a modulator's dump valve
+  does; the loop's ABS (:mod:`frabs.abs.controller`) sets ``guard`` per wheel
+  and step, GUARD_RATE_FACTOR for a wheel that would lock before lowering at
+  k could relieve it (:func:`will_lock`), less or none otherwise. The standard ABS keeps the paper's
   single rate k (deep = 0), so a beta much too high for the road still locks
   its wheels for a while, as in the paper's Table 4;
 * ``recovery`` (the adaptive ABS as well): below T_bmin the torque stops
@@ -102,7 +103,6 @@ def fsm_step(
     deep=0.0,
     recovery=0.0,
     slip_rate=0.0,
-    locking=True,
 ):
     """One step of the four-state logic.
 
@@ -123,14 +123,12 @@ def fsm_step(
     h : float
         Step [s].
     guard, deep : float
-        The fast release: at ``guard`` times ``rate`` while ``slip > deep * slip_max`` and
-        ``locking`` (``deep = 0``: off, the paper's logic).
+        The fast release: at ``guard`` times ``rate`` while ``slip > deep * slip_max``
+        (``deep = 0``: off, the paper's logic).
     recovery : float
         The recovery hold's slip cap, a multiple of ``slip_max`` (0: off, the paper's logic).
     slip_rate : float
         d|lambda|/dt [1/s] over the last step (the recovery hold's input).
-    locking : bool
-        Whether the wheel would lock before lowering at ``rate`` relieves it (:func:`will_lock`).
 
     Returns
     -------
@@ -151,7 +149,7 @@ def fsm_step(
             q = RAISE
     elif q == LOWER:
         step = rate * h
-        if deep > 0.0 and slip > deep * slip_max and locking:
+        if deep > 0.0 and slip > deep * slip_max:
             step *= guard  # deep slip: the beta is too high for the road, dump fast
         if recovery > 0.0 and torque <= t_min and _recovering(slip, slip_rate, slip_max, recovery):
             step = 0.0  # the wheel is coming back: lowering further only loses braking

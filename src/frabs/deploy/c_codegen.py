@@ -407,7 +407,8 @@ def generate_c(
         ("SLIP_TOLERANCE", slip.SLIP_TOLERANCE, "[m/s] speed band the slip ignores"),
         ("RECOVERY_SLIP_RATE", fsm.RECOVERY_SLIP_RATE, "[1/s] recovery hold: slip rise allowed"),
         ("LOCKED_SLIP", fsm.LOCKED_SLIP, "[-] a locked wheel's slip"),
-        ("FAST_RELEASE_SLIP", controller.FAST_RELEASE_SLIP, "[-] fast release beyond"),
+        ("CEILING_SLIP", controller.CEILING_SLIP, "[-] slip ceiling of the fast release"),
+        ("CEILING_RATE_FACTOR", controller.CEILING_RATE_FACTOR, "[-] its rate factor"),
         (
             "OMEGA_RATE_FILTER_TIME",
             controller.OMEGA_RATE_FILTER_TIME,
