@@ -110,6 +110,30 @@ class AS(IntEnum):
     N = 27
 
 
+@nb.njit(cache=True, inline="always")
+def _fast_release(p, s, i, omega, slip, speed, acc, rate):
+    """The fast release's rate factor for wheel ``i`` now (1: none), after updating its
+    low-passed angular acceleration: GUARD for a wheel that would lock before lowering at
+    ``rate`` relieves it, CEILING_RATE_FACTOR beyond CEILING_SLIP, none below FAST_SPEED."""
+    h = p[AP.DT]
+    if s[AS.OMEGA + i] == 0.0:
+        s[AS.OMEGA + i] = omega
+    rate_now = (omega - s[AS.OMEGA + i]) / h
+    s[AS.OMEGA + i] = omega
+    s[AS.OMEGA_RATE + i] += (rate_now - s[AS.OMEGA_RATE + i]) * min(1.0, h / OMEGA_RATE_FILTER_TIME)
+    if speed <= p[AP.FAST_SPEED]:
+        return 1.0
+    inertia = p[AP.INERTIA_FRONT] if i < 2 else p[AP.INERTIA_REAR]
+    radius = p[AP.RADIUS]
+    # the torque beyond what the road takes, from the spin balance
+    excess = inertia * (acc / radius - s[AS.OMEGA_RATE + i])
+    if will_lock(slip, speed, excess, inertia, radius, rate, p[AP.BRAKE_LAG]):
+        return p[AP.GUARD]
+    if slip > CEILING_SLIP:
+        return CEILING_RATE_FACTOR
+    return 1.0
+
+
 @nb.njit(cache=True)
 def abs_step(p, s, meas, requested, command, flags):
     """One 1 ms step of the four-wheel ABS; fills ``command`` and ``flags`` (front, rear, beta)."""
@@ -151,22 +175,9 @@ def abs_step(p, s, meas, requested, command, flags):
         slip = braking_slip(omegas[i], radius, speed)
         slip_rate = (slip - s[AS.SLIP + i]) / h
         s[AS.SLIP + i] = slip
-        if s[AS.OMEGA + i] == 0.0:
-            s[AS.OMEGA + i] = omegas[i]
-        rate_now = (omegas[i] - s[AS.OMEGA + i]) / h
-        s[AS.OMEGA + i] = omegas[i]
-        s[AS.OMEGA_RATE + i] += (rate_now - s[AS.OMEGA_RATE + i]) * min(
-            1.0, h / OMEGA_RATE_FILTER_TIME
-        )
         guard = 1.0  # the fast release's rate factor for this wheel now (1: none)
-        if p[AP.DEEP] > 0.0 and speed > p[AP.FAST_SPEED]:
-            inertia = p[AP.INERTIA_FRONT] if front else p[AP.INERTIA_REAR]
-            # the torque beyond what the road takes, from the spin balance
-            excess = inertia * (meas[Meas.ACC] / radius - s[AS.OMEGA_RATE + i])
-            if will_lock(slip, speed, excess, inertia, radius, rate, p[AP.BRAKE_LAG]):
-                guard = p[AP.GUARD]
-            elif slip > CEILING_SLIP:
-                guard = CEILING_RATE_FACTOR
+        if p[AP.DEEP] > 0.0:  # the adaptive ABS only: the standard one skips the filter
+            guard = _fast_release(p, s, i, omegas[i], slip, speed, meas[Meas.ACC], rate)
         q = int(s[3 * i])
         torque = s[3 * i + 1]
         engaged = s[3 * i + 2] > 0.0

@@ -22,9 +22,9 @@ lambda_max} is, including a beta changed in the middle of a cycle:
   lambda_max the torque falls at ``guard`` times k, as a modulator's dump valve
   does; the loop's ABS (:mod:`frabs.abs.controller`) sets ``guard`` per wheel
   and step, GUARD_RATE_FACTOR for a wheel that would lock before lowering at
-  k could relieve it (:func:`will_lock`), less or none otherwise. The standard ABS keeps the paper's
-  single rate k (deep = 0), so a beta much too high for the road still locks
-  its wheels for a while, as in the paper's Table 4;
+  k could relieve it (:func:`will_lock`), less or none otherwise. The standard
+  ABS keeps the paper's single rate k (deep = 0), so a beta much too high for
+  the road still locks its wheels for a while, as in the paper's Table 4;
 * ``recovery`` (the adaptive ABS as well): below T_bmin the torque stops
   falling as soon as the wheel recovers (its slip falls, or rises slower than
   RECOVERY_SLIP_RATE while below RECOVERY_SLIP_CAP times lambda_max). With a
