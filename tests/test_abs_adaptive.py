@@ -165,16 +165,15 @@ def _hard_braking(models, selected: int, speed: float = 20.0, **options):
     """The adaptive controller in a hard braking (pedal 0.9, already under way, so no
     start-of-braking reset) on model ``selected`` at ``speed`` [m/s], wheels rolling
     free: ``(p, s, meas, step)``, ``step()`` running one 1 ms step."""
-    from frabs.abs.adaptive import AH, AV, adaptive_step
+    from frabs.abs.adaptive import AV, _select, adaptive_step
     from frabs.abs.controller import AS
-    from frabs.estimation.layout import ES
     from frabs.vehicle.measurements import N_MEAS, Meas
 
     ctrl = adaptive_controller(CAR, models, **options)
     p, s = ctrl.params, ctrl.state.copy()
     s_abs, s_est = s[AV.N : AV.N + AS.N], s[AV.N + AS.N :]
     s[AV.HARD] = 1.0
-    s_est[ES.SELECTED], s_abs[AS.SELECTED] = selected, p[AH.BETA_OF + selected]
+    _select(p, s_abs, s_est, selected)
     meas = np.zeros(N_MEAS)
     meas[Meas.SPEED], meas[Meas.BRAKE_PEDAL] = speed, 0.9
     meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1] = speed / CAR.wheel_radius  # no slip
@@ -186,10 +185,10 @@ def _hard_braking(models, selected: int, speed: float = 20.0, **options):
     return p, s, meas, step
 
 
-def _probe_after(models, selected: int, blocked: int, steps: int = 250) -> int:
+def _probe_after(models, selected: int, steps: int = 250) -> int:
     """Front wheels held at T_bmax with grip to spare under a hard braking, the estimator
-    frozen (settle hold), starting on model ``selected`` with ``blocked`` set: the model in
-    force after ``steps`` 1 ms steps."""
+    frozen (settle hold), starting on model ``selected``: the model in force after
+    ``steps`` 1 ms steps."""
     from frabs.abs.adaptive import AH, AV
     from frabs.abs.controller import AP, AS, RF, ROAD_FIELDS
     from frabs.abs.fsm import HOLD_HIGH
@@ -198,7 +197,7 @@ def _probe_after(models, selected: int, blocked: int, steps: int = 250) -> int:
     p, s, _, step = _hard_braking(models, selected)
     q = int(p[AH.Q])
     s_abs, s_est = s[AV.N : AV.N + AS.N], s[AV.N + AS.N :]
-    s[AV.HOLD], s[AV.BLOCKED] = 10.0, blocked
+    s[AV.HOLD] = 10.0
     base = int(p[AH.ABS_AT]) + AP.ROADS + int(p[AH.BETA_OF + selected]) * ROAD_FIELDS
     for i in range(4):
         s_abs[3 * i : 3 * i + 3] = (HOLD_HIGH, p[base + (RF.TMAX_F if i < 2 else RF.TMAX_R)], 1.0)
@@ -209,16 +208,12 @@ def _probe_after(models, selected: int, blocked: int, steps: int = 250) -> int:
     return int(s_est[ES.SELECTED])
 
 
-def test_a_failed_probe_blocks_only_the_class_it_failed_on(models):
+def test_grip_to_spare_probes_one_class_up_and_chains_the_next_probes(models):
     dry, wet, snow, ice = range(4)
-    assert _probe_after(models, snow, blocked=-1) == wet  # grip to spare: one class up
+    assert _probe_after(models, snow, steps=150) == snow  # 0.15 s: not yet
+    assert _probe_after(models, snow) == wet  # 0.25 s of grip to spare: one class up
     # still grip to spare after a probe: the next ones come faster, up to the driest class
-    assert _probe_after(models, ice, blocked=-1, steps=700) == dry
-    assert _probe_after(models, snow, blocked=wet) == snow  # wet failed in this braking
-    # the estimator fell below the class the probe started from: climbing back is allowed,
-    # up to (not into) the class that failed
-    assert _probe_after(models, ice, blocked=wet) == snow
-    assert _probe_after(models, ice, blocked=wet, steps=1200) == snow
+    assert _probe_after(models, ice, steps=700) == dry
 
 
 def _selection_after(models, start: int, acc_offset: float, speed: float = 20.0, **options):
@@ -294,15 +289,51 @@ def test_the_first_wheel_crossing_names_the_road_through_its_peak_force(models, 
     assert not run.wheel_lock
 
 
-def test_a_blocked_class_is_probed_again_once_the_slip_shows_more_grip(models):
-    """On 0.28 the probe to snow fails (its peak reads ice) and blocks snow; after the step
-    to 0.9 the front wheels, held at ice's T_bmax, slip less than at that probe, so the
-    probes resume. Without the unblock rule the ABS brakes the dry half on ice's beta."""
-    with_rule = _step_stop(models, 25.0, 0.28, 0.9, 0.5)
-    without = _step_stop(models, 25.0, 0.28, 0.9, 0.5, unblock_slip=0.0)
-    for run, reached in ((with_rule, True), (without, False)):
-        tel = run.telemetry
-        after_step = tel[(tel.mu > 0.6) & (tel.brake_pedal > 0.5)]
-        assert (after_step.selected <= ROADS.index("wet")).any() == reached
-    assert with_rule.braking_distance_m < 0.7 * without.braking_distance_m
-    assert not with_rule.wheel_lock
+def test_a_step_up_after_a_failed_probe_is_found_by_the_next_probes(models):
+    """On 0.28 the probe to snow fails (its peak reads ice) and the read places the beta
+    at the road's friction; after the step to 0.9 the front wheels have grip to spare
+    again and the probes climb to the dry part's class (rule 9: no block on a class a
+    probe failed on, which only the slip could lift, and it could not tell)."""
+    import dataclasses
+
+    from frabs.experiments.friction_steps import step_stop
+
+    run = _step_stop(models, 25.0, 0.28, 0.9, 0.5)
+    tel = run.telemetry
+    after_step = tel[(tel.mu > 0.6) & (tel.brake_pedal > 0.5)]
+    assert (after_step.selected <= ROADS.index("wet")).any()
+    scenario = dataclasses.replace(step_stop(25.0, 0.28, 0.9, 0.5), log_rate_hz=1000.0)
+    safe = [
+        r.braking_distance_m
+        for r in (simulate(scenario, controller=make_controller(m, CAR), seed=1) for m in ROADS)
+        if not r.wheel_lock
+    ]
+    assert run.braking_distance_m < min(safe)
+    assert not run.wheel_lock
+
+
+@pytest.mark.parametrize("mu", [0.38, 0.62])
+def test_a_road_between_two_classes_is_braked_with_a_beta_of_its_own(models, mu):
+    """The peak read places the beta between the classes around the road (rule 9), so a
+    road halfway between two classes stops shorter than with any one class's beta."""
+    import dataclasses
+
+    from frabs.experiments.friction_steps import step_stop
+
+    run = _step_stop(models, 25.0, mu, mu, 0.3)
+    scenario = dataclasses.replace(step_stop(25.0, mu, mu, 0.3), log_rate_hz=1000.0)
+    fixed = min(
+        simulate(scenario, controller=make_controller(m, CAR), seed=1).braking_distance_m
+        for m in ROADS
+    )
+    assert run.braking_distance_m < 0.95 * fixed
+    assert not run.wheel_lock
+
+
+def test_a_wheel_released_below_t_min_climbs_back_to_it_fast(models):
+    """After a deep release, climbing back to T_bmin at k loses up to 0.1 s of braking per
+    such cycle (rule 10); at 8 k it does not (about 4 % of the stop on 0.62)."""
+    fast = _step_stop(models, 25.0, 0.62, 0.62, 0.3)
+    slow = _step_stop(models, 25.0, 0.62, 0.62, 0.3, fast_raise=1.0)
+    assert fast.braking_distance_m < 0.98 * slow.braking_distance_m
+    assert not fast.wheel_lock

@@ -299,3 +299,23 @@ def test_parameter_file_round_trip_and_validation(tmp_path):
         abs_params.load(bad)
     with pytest.raises(FrabsError, match="no such ABS parameter file"):
         abs_params.load(tmp_path)
+
+
+def test_a_raise_below_t_min_climbs_back_at_the_raise_factor_then_at_k():
+    def raise_from(torque, factor, steps):
+        q, out = RAISE, []
+        for _ in range(steps):
+            q, torque = fsm_step(
+                q, torque, 0.01, 2600.0, 2000.0, 1000.0, 0.08, 0.15, RATE, H, raise_factor=factor
+            )
+            out.append(torque)
+        return np.array(out)
+
+    fast = raise_from(200.0, GUARD_RATE_FACTOR, 10)
+    assert fast[0] == pytest.approx(200.0 + GUARD_RATE_FACTOR * RATE * H)
+    assert fast[4] == pytest.approx(1000.0)  # the bottom line, not past it
+    assert fast[5] == pytest.approx(1000.0 + RATE * H)  # then at k
+    np.testing.assert_allclose(raise_from(200.0, 1.0, 10), 200.0 + RATE * H * np.arange(1, 11))
+    np.testing.assert_allclose(
+        raise_from(1200.0, GUARD_RATE_FACTOR, 10), 1200.0 + RATE * H * np.arange(1, 11)
+    )

@@ -70,14 +70,15 @@ def test_a_step_down_holds_engaged_wheels_at_the_new_class_bottom_line():
     there (HOLD_LOW) instead of releasing on the old cycle's deep slip; a wheel already
     below it, or not engaged, keeps its torque."""
     from frabs.abs.adaptive import _settle_low
-    from frabs.abs.controller import AS, pack
+    from frabs.abs.controller import AP, AS, ROAD_FIELDS, pack
     from frabs.abs.fsm import HOLD_LOW, LOWER
     from frabs.abs.params import load
 
     params = load()
     pa, s_abs = pack(params, select="adaptive", fixed_road=None, radius=0.3, dt=DT)
     snow = params.roads[params.index("snow")]
-    s_abs[AS.SELECTED] = params.index("snow")
+    row = AP.ROADS + params.index("snow") * ROAD_FIELDS
+    s_abs[AS.BETA : AS.BETA + ROAD_FIELDS] = pa[row : row + ROAD_FIELDS]  # snow's in force
     wheels = [  # (q, torque, engaged)
         (LOWER, 1500.0, 1.0),
         (LOWER, 0.5 * snow.front.t_min, 1.0),
@@ -86,8 +87,36 @@ def test_a_step_down_holds_engaged_wheels_at_the_new_class_bottom_line():
     ]
     for i, (q, torque, engaged) in enumerate(wheels):
         s_abs[3 * i : 3 * i + 3] = q, torque, engaged
-    _settle_low(pa, s_abs)
+    _settle_low(s_abs)
     assert (s_abs[0], s_abs[1]) == (HOLD_LOW, snow.front.t_min)
     assert (s_abs[3], s_abs[4]) == (LOWER, 0.5 * snow.front.t_min)
     assert (s_abs[6], s_abs[7]) == (HOLD_LOW, snow.rear.t_min)
     assert (s_abs[9], s_abs[10]) == (LOWER, 1200.0)
+
+
+def test_the_beta_in_force_is_interpolated_in_friction_between_the_classes_around_it():
+    """Rule 9: between two classes every field is the linear blend at that friction; at a
+    class its own row; beyond the table's ends, the end's row."""
+    from frabs.abs.adaptive import _interpolate
+    from frabs.abs.controller import AP, AS, RF, ROAD_FIELDS, pack
+    from frabs.abs.params import load
+
+    params = load()
+    pa, s_abs = pack(params, select="adaptive", fixed_road=None, radius=0.3, dt=DT)
+
+    def row(name):
+        at = AP.ROADS + params.index(name) * ROAD_FIELDS
+        return pa[at : at + ROAD_FIELDS]
+
+    def beta(mu):
+        _interpolate(pa, s_abs, mu)
+        return s_abs[AS.BETA : AS.BETA + ROAD_FIELDS].copy()
+
+    wet, snow = row("wet"), row("snow")
+    mid = 0.5 * (wet[RF.MU] + snow[RF.MU])
+    np.testing.assert_allclose(beta(mid), 0.5 * (wet + snow))
+    quarter = snow[RF.MU] + 0.25 * (wet[RF.MU] - snow[RF.MU])
+    np.testing.assert_allclose(beta(quarter), 0.75 * snow + 0.25 * wet)
+    np.testing.assert_allclose(beta(snow[RF.MU]), snow)
+    np.testing.assert_allclose(beta(1.3), row("dry"))
+    np.testing.assert_allclose(beta(0.05), row("ice"))

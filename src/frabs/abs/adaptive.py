@@ -14,7 +14,9 @@ parameters, or to the road class nearest its friction label.
 On top of the paper's scheme the ABS reads the road from its own cycles: each
 time a front wheel passes lambda_max, the peak friction the front wheels used
 (:mod:`frabs.abs.peak`) names the road class, which the MSPRT, reading the nets'
-acceleration, sees only several Ts later (docs/abs.md, rule 8).
+acceleration, sees only several Ts later (docs/abs.md, rule 8), and places the
+beta in force between the classes around it (rule 9): the ABS brakes each road
+with a beta of its own, not only one of the Q classes'.
 """
 
 from __future__ import annotations
@@ -62,8 +64,8 @@ class AH(IntEnum):
     ONE_DOWN = 12  # 1: the selection steps down one road class at a time
     PEAK_DELAY = 13  # [s] see PEAK_DELAY (0: the peak-force rule is off)
     PEAK_BIAS = 14  # see PEAK_BIAS
-    UNBLOCK_SLIP = 15  # see UNBLOCK_SLIP (0: a failed probe's class stays blocked)
-    PEAK_AT = 16  # offset of the peak estimator's parameters (frabs.abs.peak)
+    PEAK_AT = 15  # offset of the peak estimator's parameters (frabs.abs.peak)
+    INTERP_BIAS = 16  # see INTERP_BIAS
     BETA_OF = 17  # Q values: the beta index of each model, then Q values: UP_OF
 
 
@@ -75,14 +77,11 @@ class AV(IntEnum):
     SPARE = 2  # [s] how long the front wheels have held T_bmax with grip to spare
     HOLD = 3  # [s] left during which the selection settles (the estimator may not move it)
     PROBED = 4  # model the last probe stepped up to in this braking (-1: none)
-    BLOCKED = 5  # model a failed probe reached: no more probing up to it (-1: none)
-    UPS = 6  # probes made in this braking
-    PEAK_WAIT = 7  # 2 values: [s] left until each front wheel's peak is read (0: none due)
-    PEAK_CLASS = 9  # model the last peak read named (-1: none yet in this braking)
-    SPARE_SLIP = 10  # [s] integral of the front slip over lambda_max while grip is spare
-    PROBE_SLIP = 11  # front slip over lambda_max when the last probe was made
-    WHEELS = 12  # 2 x PW.N values: the peak estimator's state of the front wheels
-    N = 12 + 2 * PW.N
+    UPS = 5  # probes made in this braking
+    PEAK_WAIT = 6  # 2 values: [s] left until each front wheel's peak is read (0: none due)
+    PEAK_CLASS = 8  # model the last peak read named (-1: none yet in this braking)
+    WHEELS = 9  # 2 x PW.N values: the peak estimator's state of the front wheels
+    N = 9 + 2 * PW.N
 
 
 #: A brake pedal above this is a hard braking; each one starts from the START model.
@@ -118,17 +117,49 @@ PEAK_DELAY = 0.02
 #: the logic's cycles bound the excess of one too high), and the read sits a little
 #: below the true peak (low-pass, the filtered peak of a cycle).
 PEAK_BIAS = 0.05
-#: A class a failed probe reached may be probed again when, held at T_bmax with grip to
-#: spare, the front wheels slip less than this fraction of what they slipped when that
-#: probe was made: at the same torque a smaller slip means more friction (Magic Formula,
-#: rising branch), i.e. the road has changed since.
-UNBLOCK_SLIP = 0.8
+#: Each peak read also sets the beta in force between the two road classes around it:
+#: the table's beta interpolated linearly in friction at the read plus this (clipped to
+#: the table's range), so a road between two classes is braked with a beta of its own
+#: instead of the nearer class's. Smaller than PEAK_BIAS: that one names a class and
+#: leans towards the higher one; this one places the beta, and 0.05 put T_bmax far
+#: enough above an icy road's peak to deepen every cycle (docs/abs.md, rule 9).
+INTERP_BIAS = 0.025
+#: A wheel raising below T_bmin climbs back to it at this many times k
+#: (:func:`frabs.abs.fsm.fsm_step`): the modulator's rapid build-up after a release, at
+#: the rate of its dump (GUARD_RATE_FACTOR).
+FAST_RAISE = GUARD_RATE_FACTOR
 
 
 @nb.njit(cache=True, inline="always")
 def _select(p, s_abs, s_est, model):
+    """Select ``model``: its road class's beta goes in force."""
+    pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
+    road = int(p[AH.BETA_OF + model])
     s_est[ES.SELECTED] = model
-    s_abs[AS.SELECTED] = p[AH.BETA_OF + model]
+    s_abs[AS.SELECTED] = road
+    row = AP.ROADS + road * ROAD_FIELDS
+    s_abs[AS.BETA : AS.BETA + ROAD_FIELDS] = pa[row : row + ROAD_FIELDS]
+
+
+@nb.njit(cache=True, inline="always")
+def _interpolate(pa, s_abs, mu):
+    """Put in force the beta interpolated linearly in friction ``mu`` between the two road
+    classes around it (the table is ordered driest first; clipped to its range)."""
+    n = int(pa[AP.N_ROADS])
+    low = n - 1  # the first road at or below mu (none: the wettest)
+    for j in range(n):
+        if pa[AP.ROADS + j * ROAD_FIELDS + RF.MU] <= mu:
+            low = j
+            break
+    high = max(low - 1, 0)
+    a = AP.ROADS + high * ROAD_FIELDS
+    b = AP.ROADS + low * ROAD_FIELDS
+    span = pa[a + RF.MU] - pa[b + RF.MU]
+    w = 0.0
+    if span > 0.0:
+        w = min(1.0, max(0.0, (mu - pa[b + RF.MU]) / span))
+    for f in range(ROAD_FIELDS):
+        s_abs[AS.BETA + f] = pa[b + f] + w * (pa[a + f] - pa[b + f])
 
 
 @nb.njit(cache=True, inline="always")
@@ -167,13 +198,12 @@ def _nearest(p, pa, q, mu):
 
 
 @nb.njit(cache=True, inline="always")
-def _settle_low(pa, s_abs):
-    """After a step down: each engaged wheel above the new class's T_bmin holds there
+def _settle_low(s_abs):
+    """After a step down: each engaged wheel above the new beta's T_bmin holds there
     until it recovers, instead of releasing at the deep slip of the old class's cycle
     (which the new, smaller lambda_max reads as a wheel going and dumps to almost nothing)."""
-    base = AP.ROADS + int(s_abs[AS.SELECTED]) * ROAD_FIELDS
     for i in range(4):
-        t_min = pa[base + (RF.TMIN_F if i < 2 else RF.TMIN_R)]
+        t_min = s_abs[AS.BETA + (RF.TMIN_F if i < 2 else RF.TMIN_R)]
         if s_abs[3 * i + 2] > 0.0 and s_abs[3 * i + 1] > t_min:
             s_abs[3 * i + 1] = t_min
             s_abs[3 * i] = HOLD_LOW
@@ -184,7 +214,8 @@ def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, ha
     """The peak-force rule: PEAK_DELAY after a front wheel passes lambda_max, the largest
     friction the front wheels used over the last PEAK_WINDOW (:mod:`frabs.abs.peak`), plus
     PEAK_BIAS, names the road class; a class below the selected one is taken at once
-    (several classes if need be), as a failed probe when the selected class came from one.
+    (several classes if need be). When the selected class is kept or stepped down to,
+    the read plus INTERP_BIAS places the beta in force between the classes around it.
     """
     q = int(p[AH.Q])
     pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
@@ -215,15 +246,17 @@ def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, ha
     model = _nearest(p, pa, q, top + p[AH.PEAK_BIAS])
     s[AV.PEAK_CLASS] = model
     current = int(s_est[ES.SELECTED])
-    if model == current or meas[Meas.SPEED] < p[AH.FREEZE_SPEED]:
+    if meas[Meas.SPEED] < p[AH.FREEZE_SPEED]:
+        return
+    if model == current:
+        _interpolate(pa, s_abs, top + p[AH.INTERP_BIAS])
         return
     if not _below(p, q, model, current):
         return  # a class up is the probes' to find: a capped torque shows no peak
-    if current == int(s[AV.PROBED]):
-        s[AV.BLOCKED] = current  # the probe failed
     s[AV.PROBED] = -1.0
     _select(p, s_abs, s_est, model)
-    _settle_low(pa, s_abs)
+    _interpolate(pa, s_abs, top + p[AH.INTERP_BIAS])
+    _settle_low(s_abs)
     s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
     s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
     s[AV.HOLD] = p[AH.PROBE_HOLD]
@@ -248,15 +281,15 @@ def adaptive_step(p, s, meas, requested, command, flags):
       reaching lambda_max) although the driver asks for more, the road gives more
       grip than the beta uses (a beta too low caps the deceleration at what its own
       model predicts, so the estimator alone would never see it): step to the next
-      road class up, and after a successful probe the next one waits only
-      CHAIN_SPARE_TIME. When the estimator steps back down from a class a probe
-      reached, the probe failed: no more probing up to that class in this braking
-      (on a road between two classes the loop would otherwise oscillate between
-      them, losing grip at each excursion), unless the front wheels at T_bmax slip
-      less than UNBLOCK_SLIP of what they slipped at that probe (the road changed);
+      road class up (first to the selected class's own beta when a peak read placed
+      the beta below it), and after a successful probe the next one waits only
+      CHAIN_SPARE_TIME (a failed probe's read places the beta at the road's own
+      friction, rule 9, so probes do not repeat on a road between two classes);
     * peak force (:func:`_peak_rule`): the peak friction of the front wheels' last
       cycles names the road class; a lower one is taken at once, and while it names
-      the selected class the estimator may not step below it.
+      the selected class the estimator may not step below it. The same read places the
+      beta in force between the two classes around it (INTERP_BIAS);
+    * a wheel raising below T_bmin climbs back to it at FAST_RAISE times k.
     """
     q = int(p[AH.Q])
     pa = p[int(p[AH.ABS_AT]) : int(p[AH.ABS_AT]) + int(p[AH.ABS_LEN])]
@@ -268,7 +301,6 @@ def adaptive_step(p, s, meas, requested, command, flags):
     hard = meas[Meas.BRAKE_PEDAL] > HARD_PEDAL
     if hard and s[AV.HARD] == 0.0:
         s[AV.PROBED] = -1.0
-        s[AV.BLOCKED] = -1.0
         s[AV.UPS] = 0.0
         for i in range(2):
             peak_forget(s[AV.WHEELS + i * PW.N : AV.WHEELS + (i + 1) * PW.N])
@@ -305,13 +337,10 @@ def adaptive_step(p, s, meas, requested, command, flags):
             if p[AH.ONE_DOWN] > 0.0 and _below(p, q, model, before):
                 model = _down(p, q, before)
             s[AV.HOLD] = p[AH.PROBE_HOLD]
-            if before == int(s[AV.PROBED]) and _below(p, q, model, before):
-                # the estimator stepped down from the class a probe reached: the probe
-                # failed, and probing up to that class again would only repeat it (probing
-                # up from a lower class the estimator fell to stays allowed)
-                s[AV.BLOCKED] = before
             s[AV.PROBED] = -1.0
-        _select(p, s_abs, s_est, model)
+            _select(p, s_abs, s_est, model)
+        s_est[ES.SELECTED] = model  # the estimator's own choice is overruled; the beta in
+        # force stays (it may be a peak read's, between two classes)
     s[AV.COUNT] = count + 1
     s[AV.HOLD] = max(0.0, s[AV.HOLD] - h)
     q_front = (int(s_abs[0]), int(s_abs[3]))
@@ -326,23 +355,18 @@ def adaptive_step(p, s, meas, requested, command, flags):
         spare = spare and requested[i] > s_abs[3 * i + 1] + 1.0
     s[AV.SPARE] = s[AV.SPARE] + h if spare else 0.0
     current = int(s_est[ES.SELECTED])
-    base = AP.ROADS + int(s_abs[AS.SELECTED]) * ROAD_FIELDS
-    ratio = 0.5 * (s_abs[AS.SLIP] + s_abs[AS.SLIP + 1]) / pa[base + RF.SMAX_F]
-    s[AV.SPARE_SLIP] = s[AV.SPARE_SLIP] + ratio * h if spare else 0.0
     up = int(p[AH.BETA_OF + q + current])
-    blocked = up == int(s[AV.BLOCKED])
     spare_time = p[AH.SPARE_TIME]
     if current == int(s[AV.PROBED]):  # the last probe found grip: there may be more
         spare_time = min(spare_time, p[AH.CHAIN_SPARE_TIME])
-    if blocked and p[AH.UNBLOCK_SLIP] > 0.0 and s[AV.SPARE] >= p[AH.CHAIN_SPARE_TIME]:
-        if s[AV.SPARE_SLIP] < p[AH.UNBLOCK_SLIP] * s[AV.PROBE_SLIP] * s[AV.SPARE]:
-            blocked = False  # less slip at the same torque than at the failed probe
-            spare_time = min(spare_time, s[AV.SPARE])
-    if spare_time > 0.0 and s[AV.SPARE] >= spare_time and up >= 0 and not blocked:
+    own = AP.ROADS + int(s_abs[AS.SELECTED]) * ROAD_FIELDS + RF.MU
+    below_own = s_abs[AS.BETA + RF.MU] < pa[own] - 1e-9  # a read placed the beta under it
+    if spare_time > 0.0 and s[AV.SPARE] >= spare_time and (up >= 0 or below_own):
+        if below_own:
+            up = current  # first up to the class's own beta, then to the next class
         _select(p, s_abs, s_est, up)
         s[AV.PROBED] = up
         s[AV.UPS] += 1.0
-        s[AV.PROBE_SLIP] = ratio
         s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
         s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
         s[AV.SPARE] = 0.0
@@ -393,7 +417,8 @@ def adaptive_controller(
     dump: float = ENGAGE_DUMP,
     peak_delay: float = PEAK_DELAY,
     peak_bias: float = PEAK_BIAS,
-    unblock_slip: float = UNBLOCK_SLIP,
+    interp_bias: float = INTERP_BIAS,
+    fast_raise: float = FAST_RAISE,
     **estimator_options,
 ):
     """The adaptive ABS for the loop: Q road models (directories or loaded) and the betas.
@@ -426,6 +451,7 @@ def adaptive_controller(
         deep=deep,
         recovery=recovery,
         dump=dump,
+        raise_factor=fast_raise,
         vehicle=vehicle,
     )
     betas = [beta_index(params, m.config.road_name, m.config.road_mu) for m in loaded]
@@ -450,12 +476,13 @@ def adaptive_controller(
     header[AH.ONE_DOWN] = 1.0 if one_down else 0.0
     header[AH.PEAK_DELAY] = peak_delay
     header[AH.PEAK_BIAS] = peak_bias
-    header[AH.UNBLOCK_SLIP] = unblock_slip
+    header[AH.INTERP_BIAS] = interp_bias
     header[AH.PEAK_AT] = len(header) + len(pa) + len(ep)
     header[AH.BETA_OF : AH.BETA_OF + len(loaded)] = betas
     header[AH.BETA_OF + len(loaded) :] = up_of
-    sa[AS.SELECTED] = betas[int(es[ES.SELECTED])]  # the estimator's initial choice
     state = np.concatenate([np.zeros(AV.N), sa, es])
-    state[AV.PROBED] = state[AV.BLOCKED] = state[AV.PEAK_CLASS] = -1.0
-    pk = pack_peak(vehicle, dt)
-    return Controller(kind=CTRL_ADAPTIVE, params=np.concatenate([header, pa, ep, pk]), state=state)
+    state[AV.PROBED] = state[AV.PEAK_CLASS] = -1.0
+    p = np.concatenate([header, pa, ep, pack_peak(vehicle, dt)])
+    # the estimator's initial choice is in force
+    _select(p, state[AV.N : AV.N + AS.N], state[AV.N + AS.N :], int(es[ES.SELECTED]))
+    return Controller(kind=CTRL_ADAPTIVE, params=p, state=state)

@@ -77,8 +77,9 @@ class AP(IntEnum):
     INERTIA_REAR = 13  # [kg m^2] ... of a rear wheel, with its share of the driveline
     BRAKE_LAG = 14  # [s] brake delay plus time constant
     FAST_SPEED = 15  # [m/s] the fast release acts above this speed
-    N_ROADS = 16
-    ROADS = 17
+    RAISE = 16  # rate factor of a raise below T_bmin (1: k, the paper's; frabs.abs.fsm)
+    N_ROADS = 17
+    ROADS = 18
 
 
 class RF(IntEnum):
@@ -107,7 +108,8 @@ class AS(IntEnum):
     SLIP = 15  # [-] braking slip of each wheel at the last step (4 values)
     OMEGA = 19  # [rad/s] measured speed of each wheel at the last step (4 values)
     OMEGA_RATE = 23  # [rad/s^2] its derivative, low-passed over OMEGA_RATE_FILTER_TIME (4)
-    N = 27
+    BETA = 27  # the adaptive ABS's beta in force: one road row (ROAD_FIELDS values)
+    N = 27 + ROAD_FIELDS
 
 
 @nb.njit(cache=True, inline="always")
@@ -154,7 +156,13 @@ def abs_step(p, s, meas, requested, command, flags):
     else:
         sel = int(s[AS.SELECTED])
     s[AS.SELECTED] = sel
+    # the beta in force: a row of the road table, or the adaptive ABS's own row (which may
+    # lie between two roads, frabs.abs.adaptive)
+    row = p
     base = AP.ROADS + sel * ROAD_FIELDS
+    if select == SELECT_ADAPTIVE:
+        row = s
+        base = AS.BETA
     braking = requested[0] > REQUEST_MIN or requested[2] > REQUEST_MIN
     omegas = meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1]
     s[AS.V_REF] = reference_step(s[AS.V_REF], omegas, radius, meas[Meas.ACC], braking, h)
@@ -166,10 +174,10 @@ def abs_step(p, s, meas, requested, command, flags):
     rear_on = 0.0
     for i in range(4):
         front = i < 2
-        t_max = p[base + (RF.TMAX_F if front else RF.TMAX_R)]
-        t_min = p[base + (RF.TMIN_F if front else RF.TMIN_R)]
-        s_min = p[base + (RF.SMIN_F if front else RF.SMIN_R)]
-        s_max = p[base + (RF.SMAX_F if front else RF.SMAX_R)]
+        t_max = row[base + (RF.TMAX_F if front else RF.TMAX_R)]
+        t_min = row[base + (RF.TMIN_F if front else RF.TMIN_R)]
+        s_min = row[base + (RF.SMIN_F if front else RF.SMIN_R)]
+        s_max = row[base + (RF.SMAX_F if front else RF.SMAX_R)]
         rate = p[AP.RATE_FRONT] if front else p[AP.RATE_REAR]
         req = requested[i]
         slip = braking_slip(omegas[i], radius, speed)
@@ -206,6 +214,7 @@ def abs_step(p, s, meas, requested, command, flags):
                 p[AP.DEEP],
                 p[AP.RECOVERY],
                 slip_rate,
+                p[AP.RAISE],
             )
             command[i] = torque
             if front:
@@ -234,14 +243,15 @@ def pack(
     deep: float = 0.0,
     recovery: float = 0.0,
     dump: float = 0.0,
+    raise_factor: float = 1.0,
     vehicle=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The parameter and state arrays of the loop's ABS controller.
 
     ``guard``, ``deep``: the FSM's fast release (which needs ``vehicle``'s wheel inertias
     and brake lag); ``recovery``: its recovery hold; ``dump``: the engagement's dump, a
-    fraction of the torque that locked (all off by default: the paper's logic; see
-    :mod:`frabs.abs.fsm` and ENGAGE_DUMP).
+    fraction of the torque that locked; ``raise_factor``: the climb back to T_bmin (all off
+    by default: the paper's logic; see :mod:`frabs.abs.fsm` and ENGAGE_DUMP).
     """
     choices = {"fixed": SELECT_FIXED, "oracle": SELECT_ORACLE, "adaptive": SELECT_ADAPTIVE}
     if select not in choices:
@@ -259,6 +269,7 @@ def pack(
     p[AP.DEEP] = deep
     p[AP.RECOVERY] = recovery
     p[AP.DUMP] = dump
+    p[AP.RAISE] = raise_factor
     if deep > 0.0:
         if vehicle is None:
             raise FrabsError("the fast release needs the vehicle's wheel inertias and brake lag")
@@ -275,6 +286,7 @@ def pack(
         p[b + RF.SMIN_F], p[b + RF.SMIN_R] = road.front.slip_min, road.rear.slip_min
         p[b + RF.SMAX_F], p[b + RF.SMAX_R] = road.front.slip_max, road.rear.slip_max
     s = np.zeros(AS.N)
+    s[AS.BETA : AS.BETA + ROAD_FIELDS] = p[AP.ROADS : AP.ROADS + ROAD_FIELDS]
     return p, s
 
 

@@ -32,7 +32,13 @@ lambda_max} is, including a beta changed in the middle of a cycle:
   otherwise carry the release down to almost no torque on every cycle; holding
   once the wheel turns back is the pressure-hold phase of production ABS, cued
   by the wheel's own acceleration (Savaresi & Tanelli, Ch. 4; Bosch, *Automotive
-  Handbook*, ABS control cycle). The standard ABS keeps the paper's logic.
+  Handbook*, ABS control cycle). The standard ABS keeps the paper's logic;
+* ``raise_factor`` (the adaptive ABS): a raise below T_bmin climbs at that many
+  times k up to T_bmin, then at k. T_bmin is below the road's peak by design (the
+  manifold), and after a deep release climbing back at k cost about 0.1 s of
+  braking per cycle. It is the rapid pressure build-up to just
+  below the last unstable pressure that a production ABS cycle makes before its
+  slow, stepped rise (Bosch, *Automotive Handbook*, ABS control cycle, phase 5).
 
 T itself is a state and never jumps: thresholds only decide when it stops
 moving.
@@ -103,6 +109,7 @@ def fsm_step(
     deep=0.0,
     recovery=0.0,
     slip_rate=0.0,
+    raise_factor=1.0,
 ):
     """One step of the four-state logic.
 
@@ -129,6 +136,8 @@ def fsm_step(
         The recovery hold's slip cap, a multiple of ``slip_max`` (0: off, the paper's logic).
     slip_rate : float
         d|lambda|/dt [1/s] over the last step (the recovery hold's input).
+    raise_factor : float
+        Rate factor of a raise below ``t_min`` (1: k, the paper's logic).
 
     Returns
     -------
@@ -138,7 +147,10 @@ def fsm_step(
         if slip >= slip_max:
             q = LOWER
         else:
-            torque += rate * h
+            lifted = torque + rate * h
+            if torque < t_min:  # below the bottom line: back to it at raise_factor k
+                lifted = min(torque + raise_factor * rate * h, max(t_min, lifted))
+            torque = lifted
             if torque >= t_max:
                 torque = max(t_max, torque - rate * h)  # reach the line, never jump down
                 q = HOLD_HIGH

@@ -341,8 +341,10 @@ def generate_c(
         f"(chained {p[AH.CHAIN_SPARE_TIME]:g} s), probe hold {p[AH.PROBE_HOLD]:g} s, "
         f"one class down {'on' if p[AH.ONE_DOWN] > 0 else 'off'}, doubt {p[AH.DOUBT]:g}, "
         f"freeze below {p[AH.FREEZE_SPEED]:g} m/s, peak read {p[AH.PEAK_DELAY]:g} s after a "
-        f"crossing (bias {p[AH.PEAK_BIAS]:g}), unblock below {p[AH.UNBLOCK_SLIP]:g} of the "
-        f"probe's slip; wheel radius {vehicle.wheel_radius:g} m",
+        f"crossing (bias {p[AH.PEAK_BIAS]:g}, beta placed at the read + "
+        f"{p[AH.INTERP_BIAS]:g}), "
+        f"raise back to T_bmin at {p[int(p[AH.ABS_AT]) + AP.RAISE]:g} k; "
+        f"wheel radius {vehicle.wheel_radius:g} m",
     ]
     banner_text = "\n".join(" * " + _comment_safe(line) for line in banner)
     meas_enum = f"#define FRABS_N_MEAS {len(Meas)}\n" + _int_enum("FRABS_MEAS_", Meas)
