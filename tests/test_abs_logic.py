@@ -138,7 +138,7 @@ def test_will_lock_tells_a_cycle_overshoot_from_a_road_falling_away():
 
 def _release_per_step(slip, omega_rate, speed=20.0):
     """Torque the adaptive ABS's fast release takes off the front-left wheel in one step,
-    after 30 ms of that wheel decelerating at ``omega_rate`` [rad/s^2] from ``slip``."""
+    after 20 ms of that wheel decelerating at ``omega_rate`` [rad/s^2] from ``slip``."""
     params = abs_params.load()
     p, s = pack(
         params, select="fixed", fixed_road="dry", radius=CAR.wheel_radius, dt=H,
@@ -150,7 +150,7 @@ def _release_per_step(slip, omega_rate, speed=20.0):
     omegas[0] *= 1.0 - slip
     s[0], s[1], s[2] = LOWER, 2900.0, 1.0  # front-left engaged, lowering
     torques = []
-    for _ in range(30):
+    for _ in range(20):
         abs_step(p, s, measurement(speed, omegas), request, command, flags)
         torques.append(command[0])
         omegas[0] += omega_rate * H
@@ -159,8 +159,9 @@ def _release_per_step(slip, omega_rate, speed=20.0):
 
 def test_the_fast_release_dumps_a_wheel_that_would_lock_and_eases_a_deep_slip():
     """Dry beta (2 lambda_max = 0.23): a wheel whose speed falls at 1600 rad/s^2 (its road
-    fell away) is released at 8 k, a deep slip that holds still at 3 k, a slip past the
-    peak but under the ceiling at k (a cycle's overshoot), and below 6 m/s only at k."""
+    fell away) is released at GUARD_RATE_FACTOR k, a deep slip that holds still at 3 k, a
+    slip past the peak but under the ceiling at k (a cycle's overshoot), and below 6 m/s
+    only at k."""
     from frabs.abs.controller import CEILING_RATE_FACTOR, CEILING_SLIP
 
     assert _release_per_step(0.235, -1600.0) == pytest.approx(GUARD_RATE_FACTOR)
@@ -311,11 +312,13 @@ def test_a_raise_below_t_min_climbs_back_at_the_raise_factor_then_at_k():
             out.append(torque)
         return np.array(out)
 
-    fast = raise_from(200.0, GUARD_RATE_FACTOR, 10)
-    assert fast[0] == pytest.approx(200.0 + GUARD_RATE_FACTOR * RATE * H)
+    from frabs.abs.adaptive import FAST_RAISE
+
+    fast = raise_from(200.0, FAST_RAISE, 10)
+    assert fast[0] == pytest.approx(200.0 + FAST_RAISE * RATE * H)
     assert fast[4] == pytest.approx(1000.0)  # the bottom line, not past it
     assert fast[5] == pytest.approx(1000.0 + RATE * H)  # then at k
     np.testing.assert_allclose(raise_from(200.0, 1.0, 10), 200.0 + RATE * H * np.arange(1, 11))
     np.testing.assert_allclose(
-        raise_from(1200.0, GUARD_RATE_FACTOR, 10), 1200.0 + RATE * H * np.arange(1, 11)
+        raise_from(1200.0, FAST_RAISE, 10), 1200.0 + RATE * H * np.arange(1, 11)
     )

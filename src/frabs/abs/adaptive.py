@@ -125,9 +125,9 @@ PEAK_BIAS = 0.05
 #: enough above an icy road's peak to deepen every cycle (docs/abs.md, rule 9).
 INTERP_BIAS = 0.025
 #: A wheel raising below T_bmin climbs back to it at this many times k
-#: (:func:`frabs.abs.fsm.fsm_step`): the modulator's rapid build-up after a release, at
-#: the rate of its dump (GUARD_RATE_FACTOR).
-FAST_RAISE = GUARD_RATE_FACTOR
+#: (:func:`frabs.abs.fsm.fsm_step`): the modulator's rapid build-up after a release
+#: (4 measured the same, docs/abs.md rule 10).
+FAST_RAISE = 8.0
 
 
 @nb.njit(cache=True, inline="always")

@@ -53,7 +53,7 @@ import numba as nb
 
 RAISE, HOLD_HIGH, LOWER, HOLD_LOW = 0, 1, 2, 3
 #: The adaptive ABS's fast release: the torque falls this many times faster than k ...
-GUARD_RATE_FACTOR = 8.0
+GUARD_RATE_FACTOR = 16.0  # 8 until the fast climb back to T_bmin (docs/abs.md, rule 6)
 #: ... while the slip exceeds this multiple of lambda_max (a beta too high for the road).
 DEEP_SLIP = 2.0
 #: The adaptive ABS's recovery hold: below T_bmin the torque stops falling once the wheel
