@@ -36,9 +36,9 @@ lambda_max} is, including a beta changed in the middle of a cycle:
 * ``raise_factor`` (the adaptive ABS): a raise below T_bmin climbs at that many
   times k up to T_bmin, then at k. T_bmin is below the road's peak by design (the
   manifold), and after a deep release climbing back at k cost about 0.1 s of
-  braking per cycle. It is the rapid pressure build-up to just
-  below the last unstable pressure that a production ABS cycle makes before its
-  slow, stepped rise (Bosch, *Automotive Handbook*, ABS control cycle, phase 5).
+  braking per cycle. It is the rapid pressure build-up that a production ABS cycle
+  makes after its release, before its slow, stepped rise (Bosch, *Automotive
+  Handbook*, ABS control cycle).
 
 T itself is a state and never jumps: thresholds only decide when it stops
 moving.
