@@ -339,8 +339,8 @@ def adaptive_step(p, s, meas, requested, command, flags):
             s[AV.HOLD] = p[AH.PROBE_HOLD]
             s[AV.PROBED] = -1.0
             _select(p, s_abs, s_est, model)
-        s_est[ES.SELECTED] = model  # the estimator's own choice is overruled; the beta in
-        # force stays (it may be a peak read's, between two classes)
+        else:  # the estimator's own choice is overruled; the beta in force stays (it may be
+            s_est[ES.SELECTED] = model  # a peak read's, between two classes)
     s[AV.COUNT] = count + 1
     s[AV.HOLD] = max(0.0, s[AV.HOLD] - h)
     q_front = (int(s_abs[0]), int(s_abs[3]))
@@ -359,11 +359,11 @@ def adaptive_step(p, s, meas, requested, command, flags):
     spare_time = p[AH.SPARE_TIME]
     if current == int(s[AV.PROBED]):  # the last probe found grip: there may be more
         spare_time = min(spare_time, p[AH.CHAIN_SPARE_TIME])
+    probe = spare_time > 0.0 and s[AV.SPARE] >= spare_time
     own = AP.ROADS + int(s_abs[AS.SELECTED]) * ROAD_FIELDS + RF.MU
-    below_own = s_abs[AS.BETA + RF.MU] < pa[own] - 1e-9  # a read placed the beta under it
-    if spare_time > 0.0 and s[AV.SPARE] >= spare_time and (up >= 0 or below_own):
-        if below_own:
-            up = current  # first up to the class's own beta, then to the next class
+    if probe and s_abs[AS.BETA + RF.MU] < pa[own] - 1e-9:  # a read placed the beta under
+        up = current  # its class's own: first up to that, then to the next class
+    if probe and up >= 0:
         _select(p, s_abs, s_est, up)
         s[AV.PROBED] = up
         s[AV.UPS] += 1.0
