@@ -148,6 +148,34 @@ def test_summary_numbers():
     assert summarize(passing)["must_show_4"]["passed"]
 
 
+def test_summary_counts_cars_that_left_their_lane():
+    frame = _frame(
+        {
+            "dry": [10.0, 40.0, 100.0],
+            "wet": [12.0, 45.0, 90.0],
+            "snow": [15.0, 48.0, 80.0],
+            "ice": [30.0, 70.0, 85.0],
+            "adaptive": [12.5, 44.0, 83.0],
+        },
+        locks={"wet": [False, True, False]},
+    )
+    # s0: dry and wet spin off (3 m); s1: dry drifts out (1 m); adaptive stays in (0.5 m)
+    lateral = {"dry": [3.0, 1.0, 0.1], "wet": [3.0, 0.2, 0.1]}
+    frame["max_lateral_m"] = [
+        lateral.get(m, [0.5, 0.5, 0.5])[i]
+        for m, i in zip(frame["mode"], frame["index"], strict=True)
+    ]
+    s = summarize(frame)
+    assert s["modes"]["dry"]["left_lane"] == 2 and s["modes"]["adaptive"]["left_lane"] == 0
+    a = s["modes"]["adaptive"]
+    # best fixed: 10, 40, 80 -> 1.25, 1.1, 1.0375
+    assert a["within_5pct_of_best_fixed"] == pytest.approx(1 / 3)
+    # that neither locked nor left the lane: 15 (snow), 48 (snow; wet locked), 80
+    # -> 0.833, 0.917, 1.0375
+    assert a["within_5pct_of_best_stable_fixed"] == pytest.approx(1.0)
+    assert "left_lane" not in summarize(frame.drop(columns="max_lateral_m"))["modes"]["dry"]
+
+
 def test_summary_without_fixed_modes_or_rows():
     s = summarize(_frame({"oracle": [1.0, 2.0]}))
     assert "within_5pct_of_best_fixed" not in s["modes"]["oracle"]

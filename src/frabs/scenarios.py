@@ -25,7 +25,8 @@ A scenario file has these keys (all SI units; unknown keys are errors)::
       { t = 0.0, speed = "$v0" },  # same kind: interpolated; else a step
       { t = 3.0, brake = "$pedal" },
     ]
-    steer = [[0.0, 0.0]]         # [[t, delta_D], ...] at the ground [rad]
+    steer = [[0.0, 0.0]]         # [[t, delta_D], ...] at the ground [rad], or "lane":
+                                 # the driver steers to keep the lane (frabs.lane_keeping)
 
     [stop]
     on_standstill = true         # end hold_s after the first stop from braking
@@ -98,7 +99,8 @@ class Scenario:
     slope_x: np.ndarray = field(repr=False)  # [m]
     slope_theta: np.ndarray = field(repr=False)  # [rad]
     program: tuple[tuple[float, str, float], ...] = ()  # (t, "speed"|"pedal", value)
-    steer: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+    steer: tuple[tuple[float, float], ...] = ((0.0, 0.0),)  # open-loop steer table
+    keep_lane: bool = False  # the driver steers to keep the lane instead (steer = "lane")
     stop_on_standstill: bool = False
     hold_s: float = 1.0
     event_pedal: float = 0.5
@@ -291,7 +293,7 @@ def _program(spec: Any, where: str) -> tuple[tuple[float, str, float], ...]:
 
 def _steer(spec: Any, where: str) -> tuple[tuple[float, float], ...]:
     if not isinstance(spec, list) or not spec:
-        raise FrabsError(f"{where}: expected a list of [t, delta] points")
+        raise FrabsError(f'{where}: expected a list of [t, delta] points or "lane"')
     points = []
     for i, point in enumerate(spec):
         if not isinstance(point, list) or len(point) != 2:
@@ -332,6 +334,8 @@ def resolve(raw: dict, source: str = "<memory>", **overrides: Any) -> Scenario:
     driver = data.get("driver", {})
     if "program" not in driver:
         raise FrabsError(f"{source}: [driver] missing key 'program'")
+    steer = driver.get("steer", [[0.0, 0.0]])
+    keep_lane = steer == "lane"
     stop = data.get("stop", {})
     events = data.get("events", {})
     friction = _friction(road.get("friction", "dry"), f"{source}: road.friction")
@@ -375,7 +379,8 @@ def resolve(raw: dict, source: str = "<memory>", **overrides: Any) -> Scenario:
         slope_x=slope[0],
         slope_theta=slope[1],
         program=_program(driver["program"], f"{source}: driver.program"),
-        steer=_steer(driver.get("steer", [[0.0, 0.0]]), f"{source}: driver.steer"),
+        steer=((0.0, 0.0),) if keep_lane else _steer(steer, f"{source}: driver.steer"),
+        keep_lane=keep_lane,
         stop_on_standstill=on_standstill,
         hold_s=_number(stop.get("hold_s", 1.0), f"{source}: stop.hold_s", low=0.0),
         event_pedal=_number(

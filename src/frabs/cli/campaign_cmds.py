@@ -51,7 +51,7 @@ def _print_table(rows: list[list[str]], title: str) -> None:
 
 @app.command()
 def campaign(
-    spec: str = typer.Option(..., "--spec", help="Campaign spec: smoke, standard or a file."),
+    spec: str = typer.Option(..., "--spec", help="Campaign spec: a built-in name or a file."),
     out: Path = typer.Option(..., "--out", help="Result file (.parquet), one row per stop."),
     scenarios: int = typer.Option(None, "--scenarios", help="Run the first N scenarios."),
     modes: str = typer.Option(
@@ -134,7 +134,7 @@ def campaign(
 @app.command()
 def tune(
     target: str = typer.Option(..., "--target", help="abs (beta per road) or msprt."),
-    spec: str = typer.Option(..., "--spec", help="Campaign spec: smoke, standard or a file."),
+    spec: str = typer.Option(..., "--spec", help="Campaign spec: a built-in name or a file."),
     out: Path = typer.Option(..., "--out", help="Tuned parameter file to write (.json)."),
     scenarios: int = typer.Option(
         None, "--scenarios", help="Training stops (abs: per road; default: the spec's [tune])."

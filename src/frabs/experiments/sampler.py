@@ -45,6 +45,9 @@ from frabs.road import MU_MAX, MU_MIN
 #: Version of the sampling procedure: bumped whenever the same spec and seed would give
 #: other scenarios (it is part of a campaign's identity, so resuming never mixes them).
 VERSION = 2
+#: What the sampled driver does with the steering wheel: keep the lane (frabs.lane_keeping)
+#: or hold it straight (an open-loop test, as ISO 14512 runs split-mu braking).
+STEER_CHOICES = ("lane", "none")
 #: Friction-profile kinds the sampler draws, in a fixed order (the draw uses it).
 PROFILE_KINDS = ("constant", "step-down", "step-up", "ramp", "split")
 #: Pedal that starts a braking event [-]: above what the PID driver uses to hold the
@@ -94,6 +97,9 @@ class SamplerSpec:
         Length of a ramp, as a fraction of ``d_min``.
     sensors
         Sensor noise on (each scenario has its own noise seed).
+    steer
+        ``"lane"``: the driver steers to keep the lane (:mod:`frabs.lane_keeping`);
+        ``"none"``: the steering wheel is held straight (the car yaws freely on split-mu).
     profiles
         Relative weight of each profile kind (:data:`PROFILE_KINDS`).
     """
@@ -108,6 +114,7 @@ class SamplerSpec:
     change_at: tuple[float, float] = (0.15, 0.6)
     ramp_length: tuple[float, float] = (0.1, 0.4)
     sensors: bool = True
+    steer: str = "none"
     profiles: dict[str, float] = field(
         default_factory=lambda: {
             "constant": 0.3,
@@ -148,6 +155,12 @@ def sampler_from_dict(table: Any, where: str = "[sampler]") -> SamplerSpec:
         if not isinstance(table["sensors"], bool):
             raise FrabsError(f"{where}.sensors: expected true or false")
         values["sensors"] = table["sensors"]
+    if "steer" in table:
+        if table["steer"] not in STEER_CHOICES:
+            raise FrabsError(
+                f"{where}.steer: expected one of {', '.join(STEER_CHOICES)}, got {table['steer']!r}"
+            )
+        values["steer"] = table["steer"]
     if "profiles" in table:
         values["profiles"] = _profiles(table["profiles"], f"{where}.profiles")
     spec = SamplerSpec(**values)
@@ -315,11 +328,13 @@ def sample_one(
                 {"t": cruise_s, "brake": 0.0},
                 {"t": end_t, "brake": pedal},
                 {"t": max(duration, end_t), "brake": pedal},
-            ]
+            ],
         },
         "stop": {"on_standstill": True, "hold_s": 0.0},
         "events": {"brake_pedal": EVENT_PEDAL},
     }
+    if spec.steer == "lane":
+        raw["driver"]["steer"] = "lane"
     return {
         "id": raw["name"],
         "index": index,

@@ -15,6 +15,7 @@ them)::
     pedal = [0.5, 1.0]
     grade = [-0.06, 0.06]        # rise over run; slope = atan(grade) [rad]
     mu = [0.2, 1.0]
+    steer = "none"               # or "lane": the driver keeps the lane
     [sampler.profiles]           # relative weights
     constant = 0.3
     step-down = 0.2
@@ -35,7 +36,8 @@ them)::
     threshold = [0.26, 0.4]      # [-]
 
 Built-in specs ship as files in ``frabs/campaign_files/`` (``smoke``: 20
-stops, ``standard``: 1000); :func:`load` takes a name or a path.
+stops, ``standard``: 1000, ``standard-lane``: the same with a lane-keeping
+driver); :func:`load` takes a name or a path.
 """
 
 from __future__ import annotations

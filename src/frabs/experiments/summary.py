@@ -14,10 +14,13 @@ For every mode that is not a fixed-beta ABS (``adaptive``, ``oracle``,
 ``off``), against the fixed-beta modes present (``dry``, ``wet``, ``snow``,
 ``ice``): the share of scenarios within 5 % of the best fixed-beta distance of
 that scenario (and of the best fixed-beta run without a wheel lock, over the
-scenarios that have one), and whether its mean distance is below the mean of
-every fixed-beta mode. ``must_show_4`` collects the issue's three criteria for
-``adaptive``: no lock anywhere, within 5 % of the best fixed-beta ABS in at
-least 95 % of scenarios, ahead of every fixed-beta ABS on average.
+scenarios that have one, and of the best fixed-beta run that neither locked nor
+left its lane), and whether its mean distance is below the mean of every
+fixed-beta mode. ``left_lane`` counts the runs that drifted more than
+LANE_MARGIN_M sideways (split-mu stops: the yaw moment of uneven braking).
+``must_show_4`` collects the issue's three criteria for ``adaptive``: no lock
+anywhere, within 5 % of the best fixed-beta ABS in at least 95 % of scenarios,
+ahead of every fixed-beta ABS on average.
 """
 
 from __future__ import annotations
@@ -34,6 +37,22 @@ TOLERANCE = 0.05
 REQUIRED_SHARE = 0.95
 #: Longest lock [s] UN ECE R13-H, Annex 6 allows above 15 km/h.
 R13H_LOCK_S = 0.1
+#: [m] sideways drift at which a car leaves its lane: a 3.5 m lane (the common width of
+#: European motorway and trunk-road lanes) less a 1.75 m wide car, halved.
+LANE_MARGIN_M = 0.875
+
+
+def _best_unless(wide, fixed, flags) -> np.ndarray:
+    """Per scenario, the shortest fixed-beta distance among the runs not flagged (NaN: none)."""
+    best = np.where(flags, np.inf, wide[fixed].to_numpy()).min(axis=1)
+    return np.where(np.isfinite(best), best, np.nan)
+
+
+def _share_within(d: np.ndarray, best: np.ndarray) -> float:
+    """Share of the scenarios with a ``best`` where ``d`` is within TOLERANCE of it."""
+    ratio = d / best
+    ok = np.isfinite(ratio)
+    return float(np.mean(ratio[ok] <= 1.0 + TOLERANCE)) if ok.any() else float("nan")
 
 
 def _stats(values: np.ndarray) -> dict[str, float]:
@@ -56,8 +75,9 @@ def summarize(frame, modes: list[str] | tuple[str, ...] | None = None) -> dict[s
         ``scenarios`` (complete scenarios used), ``modes`` (per mode: ``runs``,
         ``mean_distance_m``, ``p50_distance_m``, ``p90_distance_m``,
         ``p95_distance_m``, ``best_share``, ``locks``, ``not_stopped``,
-        ``mean_eps``, ``p5_eps``, ``max_slip``, ``mean_switches`` and, for
+        ``mean_eps``, ``p5_eps``, ``max_slip``, ``mean_switches``, ``left_lane`` and, for
         non-fixed modes, ``within_5pct_of_best_fixed``,
+        ``within_5pct_of_best_lock_free_fixed``, ``within_5pct_of_best_stable_fixed``,
         ``ahead_of_every_fixed_on_average`` and ``mean_gain_vs_fixed_m``),
         and ``must_show_4`` when ``adaptive`` and a fixed-beta mode ran.
     """
@@ -73,11 +93,16 @@ def summarize(frame, modes: list[str] | tuple[str, ...] | None = None) -> dict[s
     is_best = dist <= best * (1.0 + 1e-12)
     fixed = [m for m in modes if m in FIXED_MODES]
     best_fixed = wide[fixed].to_numpy().min(axis=1) if fixed else None
-    if fixed:  # the best fixed-beta ABS that kept every wheel turning (NaN: all locked)
+    lateral = None
+    if "max_lateral_m" in frame:
+        lateral = frame.pivot(index="scenario_id", columns="mode", values="max_lateral_m")
+    if fixed:  # the best fixed-beta ABS that kept every wheel turning (NaN: all locked) ...
         locks = frame.pivot(index="scenario_id", columns="mode", values="wheel_lock")
         locked = locks.loc[ids, fixed].to_numpy(dtype=bool)
-        free = np.where(locked, np.inf, wide[fixed].to_numpy()).min(axis=1)
-        best_free = np.where(np.isfinite(free), free, np.nan)
+        best_free = _best_unless(wide, fixed, locked)
+        if lateral is not None:  # ... and that also kept the car in its lane
+            left = lateral.loc[ids, fixed].to_numpy(dtype=float) > LANE_MARGIN_M
+            best_stable = _best_unless(wide, fixed, locked | left)
     sub = frame[frame["scenario_id"].isin(ids)]
     out: dict[str, Any] = {}
     for j, mode in enumerate(modes):
@@ -102,14 +127,14 @@ def summarize(frame, modes: list[str] | tuple[str, ...] | None = None) -> dict[s
             "max_slip": float(rows["max_slip"].max()) if len(rows) else float("nan"),
             "mean_switches": float(rows["switches"].mean()) if len(rows) else float("nan"),
         }
+        if lateral is not None:
+            entry["left_lane"] = int((rows["max_lateral_m"] > LANE_MARGIN_M).sum())
         if mode not in FIXED_MODES and fixed:
             ratio = d / best_fixed
             entry["within_5pct_of_best_fixed"] = float(np.mean(ratio <= 1.0 + TOLERANCE))
-            ratio_free = d / best_free
-            ok = np.isfinite(ratio_free)
-            entry["within_5pct_of_best_lock_free_fixed"] = (
-                float(np.mean(ratio_free[ok] <= 1.0 + TOLERANCE)) if ok.any() else float("nan")
-            )
+            entry["within_5pct_of_best_lock_free_fixed"] = _share_within(d, best_free)
+            if lateral is not None:
+                entry["within_5pct_of_best_stable_fixed"] = _share_within(d, best_stable)
             entry["mean_gain_vs_fixed_m"] = {f: float(wide[f].mean() - d.mean()) for f in fixed}
             entry["ahead_of_every_fixed_on_average"] = bool(
                 all(d.mean() < wide[f].mean() for f in fixed)

@@ -14,6 +14,7 @@ import numba as nb
 import numpy as np
 
 from frabs.driver import MODE_SPEED, approach_target, pid_pedal, program_at
+from frabs.lane_keeping import lane_steer
 from frabs.vehicle.dynamics import N_WORK, WORK_AX, WORK_COS_YAW, WORK_SIN_YAW, step
 from frabs.vehicle.hooks import controller_step
 from frabs.vehicle.measurements import N_MEAS, Meas
@@ -75,6 +76,7 @@ class Opt(IntEnum):
     STANDSTILL_SPEED = 8  # [m/s] a braking event ends below this speed
     BRAKE_DELAY_STEPS = 9  # pure delay of the brake hydraulics, in steps
     CONTROLLER = 10  # controller kind (frabs.vehicle.hooks)
+    KEEP_LANE = 11  # 1: the driver steers to keep the lane (frabs.lane_keeping); 0: steer table
 
 
 N_OPT = len(Opt)
@@ -231,6 +233,8 @@ def run(
     delay = int(opt[Opt.BRAKE_DELAY_STEPS])
     lock_speed = opt[Opt.LOCK_SPEED]
     event_pedal = opt[Opt.EVENT_PEDAL]
+    keep_lane = opt[Opt.KEEP_LANE] > 0.0
+    steer_d = 0.0  # [rad] the lane-keeping driver's steering demand
     noisy = sp[SP.ENABLED] > 0.0
     w = np.zeros(N_WORK)
     u = np.zeros(5)
@@ -317,7 +321,12 @@ def run(
                 aim[0] = np.nan
             throttle = pedal if pedal > 0.0 else 0.0
             brake_pedal = -pedal if pedal < 0.0 else 0.0
-        u[U.STEER_D] = _interp(steer_t, steer_value, t, steer_hint, 0)
+            if keep_lane:
+                steer_d = lane_steer(vp, x, steer_d, driver_every * h)
+        if keep_lane:
+            u[U.STEER_D] = steer_d
+        else:
+            u[U.STEER_D] = _interp(steer_t, steer_value, t, steer_hint, 0)
         # ---- motor: torque and power limits, traction control, first-order lag
         omega_m = g_ratio * 0.5 * (x[S.OMEGA_RL] + x[S.OMEGA_RR])
         motor_req = throttle * motor_torque_limit(vp, omega_m)

@@ -189,6 +189,7 @@ def simulate(
     opt[Opt.STANDSTILL_SPEED] = STANDSTILL_SPEED
     opt[Opt.BRAKE_DELAY_STEPS] = round(vehicle.brake_delay / dt)
     opt[Opt.CONTROLLER] = controller.kind
+    opt[Opt.KEEP_LANE] = 1.0 if scenario.keep_lane else 0.0
     log = np.full((n_steps // log_every + 1, len(_loop.LOG_COLUMNS)), np.nan)
     events = np.zeros((MAX_EVENTS, N_EV))
     summary = np.zeros(N_SUMMARY)
