@@ -337,3 +337,40 @@ def test_a_wheel_released_below_t_min_climbs_back_to_it_fast(models):
     slow = _step_stop(models, 25.0, 0.62, 0.62, 0.3, fast_raise=1.0)
     assert fast.braking_distance_m < 0.98 * slow.braking_distance_m
     assert not fast.wheel_lock
+
+
+def test_a_split_road_is_braked_with_a_beta_per_side_and_stays_in_its_lane(models):
+    """On 0.3 left / 0.9 right, each front wheel's peak read places its own side's beta
+    (the high side at most SPLIT_CAP above the low one) and the rear axle takes the low
+    side's (rule 11). With a driver keeping the lane the car stays in it and stops
+    shorter than every fixed ABS that keeps it there without locking."""
+    from frabs.experiments.summary import LANE_MARGIN_M
+
+    raw = {
+        "name": "split",
+        "duration_s": 12.0,
+        "initial_speed": 20.0,
+        "sensors": True,
+        "road": {"friction": [[0.0, 0.3, 0.9], [1000.0, 0.3, 0.9]]},
+        "driver": {
+            "program": [
+                {"t": 0.0, "speed": 20.0},
+                {"t": 0.5, "speed": 20.0},
+                {"t": 0.5, "brake": 0.0},
+                {"t": 0.7, "brake": 0.9},
+                {"t": 12.0, "brake": 0.9},
+            ],
+            "steer": "lane",
+        },
+        "stop": {"on_standstill": True, "hold_s": 0.0},
+    }
+    scenario = scenarios.resolve(raw, "split")
+    run = simulate(scenario, controller=adaptive_controller(CAR, models), seed=1)
+    stable = []
+    for mode in ROADS:
+        fixed = simulate(scenario, controller=make_controller(mode, CAR), seed=1)
+        if not fixed.wheel_lock and fixed.telemetry.y.abs().max() <= LANE_MARGIN_M:
+            stable.append(fixed.braking_distance_m)
+    assert run.telemetry.y.abs().max() < LANE_MARGIN_M
+    assert not run.wheel_lock
+    assert stable and run.braking_distance_m < min(stable)

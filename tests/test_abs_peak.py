@@ -109,7 +109,7 @@ def test_the_beta_in_force_is_interpolated_in_friction_between_the_classes_aroun
         return pa[at : at + ROAD_FIELDS]
 
     def beta(mu):
-        _interpolate(pa, s_abs, mu)
+        _interpolate(pa, s_abs, mu, AS.BETA)
         return s_abs[AS.BETA : AS.BETA + ROAD_FIELDS].copy()
 
     wet, snow = row("wet"), row("snow")
@@ -120,3 +120,42 @@ def test_the_beta_in_force_is_interpolated_in_friction_between_the_classes_aroun
     np.testing.assert_allclose(beta(snow[RF.MU]), snow)
     np.testing.assert_allclose(beta(1.3), row("dry"))
     np.testing.assert_allclose(beta(0.05), row("ice"))
+
+
+def test_each_side_takes_its_own_wheels_read_on_a_split_road():
+    """Rule 11: front reads within SPLIT_GAP are one road (both sides at their mean); on a
+    split road each side its own, the high side at most SPLIT_CAP above the low one; the
+    rear wheels take the row of the side with less friction (select-low)."""
+    from frabs.abs.adaptive import SPLIT_CAP, SPLIT_GAP, _interpolate, _place
+    from frabs.abs.controller import AS, RF, ROAD_FIELDS, beta_row, pack
+    from frabs.abs.params import load
+
+    pa, s_abs = pack(load(), select="adaptive", fixed_road=None, radius=0.3, dt=DT)
+    ref = s_abs.copy()
+
+    def beta(mu):
+        _interpolate(pa, ref, mu, AS.BETA)
+        return ref[AS.BETA : AS.BETA + ROAD_FIELDS].copy()
+
+    left_row = slice(AS.BETA, AS.BETA + ROAD_FIELDS)
+    right_row = slice(AS.BETA_RIGHT, AS.BETA_RIGHT + ROAD_FIELDS)
+    close = 0.5 + 0.5 * SPLIT_GAP
+    _place(pa, s_abs, 0.5, close, 0.0)
+    np.testing.assert_allclose(s_abs[left_row], beta(0.5 * (0.5 + close)))
+    np.testing.assert_allclose(s_abs[right_row], s_abs[left_row])
+    _place(pa, s_abs, 0.9, 0.3, 0.0)
+    np.testing.assert_allclose(s_abs[right_row], beta(0.3))
+    np.testing.assert_allclose(s_abs[left_row], beta(0.3 + SPLIT_CAP))
+    apart = 0.3 + SPLIT_GAP + 0.01  # split, but within the cap: each side its own read
+    _place(pa, s_abs, 0.3, apart, 0.0)
+    np.testing.assert_allclose(s_abs[right_row], beta(apart))
+    np.testing.assert_allclose(s_abs[left_row], beta(0.3))
+    assert s_abs[AS.BETA_RIGHT + RF.MU] > s_abs[AS.BETA + RF.MU]
+    assert [beta_row(s_abs, i) for i in range(4)] == [AS.BETA, AS.BETA_RIGHT, AS.BETA, AS.BETA]
+    _place(pa, s_abs, 0.9, 0.3, 0.0)
+    assert [beta_row(s_abs, i) for i in range(4)] == [
+        AS.BETA,
+        AS.BETA_RIGHT,
+        AS.BETA_RIGHT,
+        AS.BETA_RIGHT,
+    ]

@@ -27,7 +27,12 @@ def models(tmp_path_factory):
 
 @pytest.mark.parametrize(
     "name, overrides",
-    [("test", {}), ("straight-brake", {"road": "snow", "v0": 30.0})],
+    [
+        ("test", {}),
+        ("straight-brake", {"road": "snow", "v0": 30.0}),
+        # split friction: a beta per side and select-low at the rear (rule 11)
+        ("straight-brake", {"road": [[0.0, 0.3, 0.9], [1000.0, 0.3, 0.9]], "v0": 25.0}),
+    ],
 )
 def test_c_controller_brakes_like_the_python_controller(models, name, overrides):
     scenario = scenarios.load(name, **overrides)

@@ -28,7 +28,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from frabs.abs.controller import AP, AS, ENGAGE_DUMP, RF, ROAD_FIELDS, abs_step, pack
+from frabs.abs.controller import AP, AS, ENGAGE_DUMP, RF, ROAD_FIELDS, abs_step, beta_row, pack
 from frabs.abs.fsm import (
     DEEP_SLIP,
     GUARD_RATE_FACTOR,
@@ -128,6 +128,14 @@ INTERP_BIAS = 0.025
 #: (:func:`frabs.abs.fsm.fsm_step`): the modulator's rapid build-up after a release
 #: (4 measured the same, docs/abs.md rule 10).
 FAST_RAISE = 8.0
+#: Each side's beta follows its own front wheel's peak read (docs/abs.md, rule 11) when
+#: the two reads differ by at least this; closer, they are one road read twice (noise and
+#: the wheels' own cycles), and both sides take their mean as before.
+SPLIT_GAP = 0.15
+#: ... with the high side placed at most this above the low side: a limit on the yaw
+#: moment of uneven braking, as production ABS limit the pressure difference across the
+#: front axle on split-mu (yaw-moment build-up delay: Bosch, *Automotive Handbook*).
+SPLIT_CAP = 0.2
 
 
 @nb.njit(cache=True, inline="always")
@@ -139,12 +147,14 @@ def _select(p, s_abs, s_est, model):
     s_abs[AS.SELECTED] = road
     row = AP.ROADS + road * ROAD_FIELDS
     s_abs[AS.BETA : AS.BETA + ROAD_FIELDS] = pa[row : row + ROAD_FIELDS]
+    s_abs[AS.BETA_RIGHT : AS.BETA_RIGHT + ROAD_FIELDS] = pa[row : row + ROAD_FIELDS]
 
 
 @nb.njit(cache=True, inline="always")
-def _interpolate(pa, s_abs, mu):
-    """Put in force the beta interpolated linearly in friction ``mu`` between the two road
-    classes around it (the table is ordered driest first; clipped to its range)."""
+def _interpolate(pa, s_abs, mu, at):
+    """Put in force, in the side's row starting at ``at``, the beta interpolated linearly in
+    friction ``mu`` between the two road classes around it (the table is ordered driest
+    first; clipped to its range)."""
     n = int(pa[AP.N_ROADS])
     low = n - 1  # the first road at or below mu (none: the wettest)
     for j in range(n):
@@ -159,7 +169,19 @@ def _interpolate(pa, s_abs, mu):
     if span > 0.0:
         w = min(1.0, max(0.0, (mu - pa[b + RF.MU]) / span))
     for f in range(ROAD_FIELDS):
-        s_abs[AS.BETA + f] = pa[b + f] + w * (pa[a + f] - pa[b + f])
+        s_abs[at + f] = pa[b + f] + w * (pa[a + f] - pa[b + f])
+
+
+@nb.njit(cache=True, inline="always")
+def _place(pa, s_abs, left, right, bias):
+    """Place each side's beta at its front wheel's peak read (``left``, ``right``) plus
+    ``bias``: reads within SPLIT_GAP are one road (their mean); on a split road the high
+    side at most SPLIT_CAP above the low one."""
+    if abs(left - right) < SPLIT_GAP:
+        left = right = 0.5 * (left + right)
+    left, right = min(left, right + SPLIT_CAP), min(right, left + SPLIT_CAP)
+    _interpolate(pa, s_abs, left + bias, AS.BETA)
+    _interpolate(pa, s_abs, right + bias, AS.BETA_RIGHT)
 
 
 @nb.njit(cache=True, inline="always")
@@ -203,7 +225,7 @@ def _settle_low(s_abs):
     until it recovers, instead of releasing at the deep slip of the old class's cycle
     (which the new, smaller lambda_max reads as a wheel going and dumps to almost nothing)."""
     for i in range(4):
-        t_min = s_abs[AS.BETA + (RF.TMIN_F if i < 2 else RF.TMIN_R)]
+        t_min = s_abs[beta_row(s_abs, i) + (RF.TMIN_F if i < 2 else RF.TMIN_R)]
         if s_abs[3 * i + 2] > 0.0 and s_abs[3 * i + 1] > t_min:
             s_abs[3 * i + 1] = t_min
             s_abs[3 * i] = HOLD_LOW
@@ -239,23 +261,25 @@ def _peak_rule(p, s, s_abs, s_est, pe, meas, command, q_front, engaged_front, ha
                 due = True
     if not due:
         return
-    # one read for both front wheels: on split friction the road is their mean, as for
-    # the oracle (so a second wheel due in the same step would read the same)
+    # the class from one read for both front wheels: on split friction the road is their
+    # mean, as for the oracle (a second wheel due in the same step would read the same);
+    # each side's beta from its own wheel (_place)
     left = peak_top(s[AV.WHEELS : AV.WHEELS + PW.N])
-    top = 0.5 * (left + peak_top(s[AV.WHEELS + PW.N : AV.WHEELS + 2 * PW.N]))
+    right = peak_top(s[AV.WHEELS + PW.N : AV.WHEELS + 2 * PW.N])
+    top = 0.5 * (left + right)
     model = _nearest(p, pa, q, top + p[AH.PEAK_BIAS])
     s[AV.PEAK_CLASS] = model
     current = int(s_est[ES.SELECTED])
     if meas[Meas.SPEED] < p[AH.FREEZE_SPEED]:
         return
     if model == current:
-        _interpolate(pa, s_abs, top + p[AH.INTERP_BIAS])
+        _place(pa, s_abs, left, right, p[AH.INTERP_BIAS])
         return
     if not _below(p, q, model, current):
         return  # a class up is the probes' to find: a capped torque shows no peak
     s[AV.PROBED] = -1.0
     _select(p, s_abs, s_est, model)
-    _interpolate(pa, s_abs, top + p[AH.INTERP_BIAS])
+    _place(pa, s_abs, left, right, p[AH.INTERP_BIAS])
     _settle_low(s_abs)
     s_est[ES.HISTORY_COUNT] = 0.0  # the evidence gathered under the old beta is void
     s_est[ES.HISTORY_HEAD] = pe[EP.WINDOW] - 1.0
@@ -361,8 +385,9 @@ def adaptive_step(p, s, meas, requested, command, flags):
         spare_time = min(spare_time, p[AH.CHAIN_SPARE_TIME])
     probe = spare_time > 0.0 and s[AV.SPARE] >= spare_time
     own = AP.ROADS + int(s_abs[AS.SELECTED]) * ROAD_FIELDS + RF.MU
-    if probe and s_abs[AS.BETA + RF.MU] < pa[own] - 1e-9:  # a read placed the beta under
-        up = current  # its class's own: first up to that, then to the next class
+    placed = 0.5 * (s_abs[AS.BETA + RF.MU] + s_abs[AS.BETA_RIGHT + RF.MU])  # both sides'
+    if probe and placed < pa[own] - 1e-9:  # a read placed the beta under its class's own:
+        up = current  # first up to that, then to the next class
     if probe and up >= 0:
         _select(p, s_abs, s_est, up)
         s[AV.PROBED] = up

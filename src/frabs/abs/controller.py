@@ -108,8 +108,24 @@ class AS(IntEnum):
     SLIP = 15  # [-] braking slip of each wheel at the last step (4 values)
     OMEGA = 19  # [rad/s] measured speed of each wheel at the last step (4 values)
     OMEGA_RATE = 23  # [rad/s^2] its derivative, low-passed over OMEGA_RATE_FILTER_TIME (4)
-    BETA = 27  # the adaptive ABS's beta in force: one road row (ROAD_FIELDS values)
-    N = 27 + ROAD_FIELDS
+    BETA = 27  # the adaptive ABS's beta in force, left side: one road row (ROAD_FIELDS)
+    BETA_RIGHT = 27 + ROAD_FIELDS  # ... right side (the same row unless the road is split)
+    N = 27 + 2 * ROAD_FIELDS
+
+
+@nb.njit(cache=True, inline="always")
+def beta_row(s, i):
+    """Where wheel ``i``'s beta starts in the adaptive ABS's state: each front wheel its
+    side's row, both rear wheels the row of the side with less friction (select-low at the
+    rear, which keeps the car's yaw stable on split friction: Bosch, *Automotive Handbook*,
+    ABS control on split-mu; Savaresi & Tanelli, Ch. 4)."""
+    if i == 0:
+        return AS.BETA
+    if i == 1:
+        return AS.BETA_RIGHT
+    if s[AS.BETA_RIGHT + RF.MU] < s[AS.BETA + RF.MU]:
+        return AS.BETA_RIGHT
+    return AS.BETA
 
 
 @nb.njit(cache=True, inline="always")
@@ -156,13 +172,11 @@ def abs_step(p, s, meas, requested, command, flags):
     else:
         sel = int(s[AS.SELECTED])
     s[AS.SELECTED] = sel
-    # the beta in force: a row of the road table, or the adaptive ABS's own row (which may
-    # lie between two roads, frabs.abs.adaptive)
-    row = p
+    # the beta in force: a row of the road table, or the adaptive ABS's own rows, one per
+    # side (which may lie between two roads, frabs.abs.adaptive)
+    adaptive = select == SELECT_ADAPTIVE
+    row = s if adaptive else p
     base = AP.ROADS + sel * ROAD_FIELDS
-    if select == SELECT_ADAPTIVE:
-        row = s
-        base = AS.BETA
     braking = requested[0] > REQUEST_MIN or requested[2] > REQUEST_MIN
     omegas = meas[Meas.OMEGA_FL : Meas.OMEGA_RR + 1]
     s[AS.V_REF] = reference_step(s[AS.V_REF], omegas, radius, meas[Meas.ACC], braking, h)
@@ -174,10 +188,11 @@ def abs_step(p, s, meas, requested, command, flags):
     rear_on = 0.0
     for i in range(4):
         front = i < 2
-        t_max = row[base + (RF.TMAX_F if front else RF.TMAX_R)]
-        t_min = row[base + (RF.TMIN_F if front else RF.TMIN_R)]
-        s_min = row[base + (RF.SMIN_F if front else RF.SMIN_R)]
-        s_max = row[base + (RF.SMAX_F if front else RF.SMAX_R)]
+        at = beta_row(s, i) if adaptive else base
+        t_max = row[at + (RF.TMAX_F if front else RF.TMAX_R)]
+        t_min = row[at + (RF.TMIN_F if front else RF.TMIN_R)]
+        s_min = row[at + (RF.SMIN_F if front else RF.SMIN_R)]
+        s_max = row[at + (RF.SMAX_F if front else RF.SMAX_R)]
         rate = p[AP.RATE_FRONT] if front else p[AP.RATE_REAR]
         req = requested[i]
         slip = braking_slip(omegas[i], radius, speed)
@@ -287,6 +302,7 @@ def pack(
         p[b + RF.SMAX_F], p[b + RF.SMAX_R] = road.front.slip_max, road.rear.slip_max
     s = np.zeros(AS.N)
     s[AS.BETA : AS.BETA + ROAD_FIELDS] = p[AP.ROADS : AP.ROADS + ROAD_FIELDS]
+    s[AS.BETA_RIGHT : AS.BETA_RIGHT + ROAD_FIELDS] = p[AP.ROADS : AP.ROADS + ROAD_FIELDS]
     return p, s
 
 

@@ -342,7 +342,8 @@ def generate_c(
         f"one class down {'on' if p[AH.ONE_DOWN] > 0 else 'off'}, doubt {p[AH.DOUBT]:g}, "
         f"freeze below {p[AH.FREEZE_SPEED]:g} m/s, peak read {p[AH.PEAK_DELAY]:g} s after a "
         f"crossing (bias {p[AH.PEAK_BIAS]:g}, beta placed at the read + "
-        f"{p[AH.INTERP_BIAS]:g}), "
+        f"{p[AH.INTERP_BIAS]:g}, per side on a split road: reads {adaptive.SPLIT_GAP:g} "
+        f"apart, the high side at most {adaptive.SPLIT_CAP:g} above), "
         f"raise back to T_bmin at {p[int(p[AH.ABS_AT]) + AP.RAISE]:g} k; "
         f"wheel radius {vehicle.wheel_radius:g} m",
     ]
@@ -411,6 +412,8 @@ def generate_c(
         ("LOCKED_SLIP", fsm.LOCKED_SLIP, "[-] a locked wheel's slip"),
         ("CEILING_SLIP", controller.CEILING_SLIP, "[-] slip ceiling of the fast release"),
         ("CEILING_RATE_FACTOR", controller.CEILING_RATE_FACTOR, "[-] its rate factor"),
+        ("SPLIT_GAP", adaptive.SPLIT_GAP, "[-] front reads this far apart: a split road"),
+        ("SPLIT_CAP", adaptive.SPLIT_CAP, "[-] high side's beta at most this above the low"),
         (
             "OMEGA_RATE_FILTER_TIME",
             controller.OMEGA_RATE_FILTER_TIME,
