@@ -82,6 +82,11 @@ def test_lane_keeping_corrects_the_yaw_of_split_mu_braking():
     assert drift_free > LANE_MARGIN_M  # the uneven braking forces turn a car nobody steers
     assert drift_held < LANE_MARGIN_M and drift_held < drift_free / 3  # the driver holds it
     assert held.events[0].stopped
+    # the log shows the correction: steer against the yaw; none with the wheel held
+    tel = held.telemetry
+    worst = tel.yaw.abs().idxmax()
+    assert tel.steer[worst] * tel.yaw[worst] < 0.0
+    assert (free.telemetry.steer == 0.0).all()
 
 
 def test_lane_keeping_changes_nothing_on_an_even_road():

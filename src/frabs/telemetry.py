@@ -66,6 +66,8 @@ EXTRA_COLUMNS: dict[str, tuple[str, str]] = {
     "vx": ("m/s", "true longitudinal speed (body frame)"),
     "ax": ("m/s^2", "true longitudinal acceleration (body frame, dv_x/dt - yaw_rate*v_y)"),
     "yaw_rate": ("rad/s", "true yaw rate"),
+    "yaw": ("rad", "true heading, from the road's direction (positive to the left)"),
+    "steer": ("rad", "true steering angle at the ground (positive to the left)"),
     "slip_fl": ("-", "true longitudinal slip, front-left (negative = braking)"),
     "slip_fr": ("-", "true longitudinal slip, front-right"),
     "slip_rl": ("-", "true longitudinal slip, rear-left"),

@@ -46,6 +46,8 @@ LOG_COLUMNS = (
     "vx",
     "ax",
     "yaw_rate",
+    "yaw",
+    "steer",
     "slip_fl",
     "slip_fr",
     "slip_rl",
@@ -187,6 +189,8 @@ def _log_row(row, meas, x, w, brake, flags, theta, target):
     row[L.VX] = x[S.VX]
     row[L.AX] = w[WORK_AX]
     row[L.YAW_RATE] = x[S.YAW_RATE]
+    row[L.YAW] = x[S.YAW]
+    row[L.STEER] = x[S.STEER]
     for i in range(4):
         row[L.SLIP_FL + i] = x[KAPPA0 + i]
         row[L.OMEGA_FL + i] = x[OMEGA0 + i]
