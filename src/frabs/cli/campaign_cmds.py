@@ -46,7 +46,10 @@ def _print_table(rows: list[list[str]], title: str) -> None:
         table.add_column(Text(name), justify="right")
     for row in rows[1:]:
         table.add_row(*(Text(cell) for cell in row))
-    Console().print(table)
+    console = Console()
+    if not console.is_terminal:  # a pipe or a log file: room for every column
+        console.width = 120
+    console.print(table)
 
 
 @app.command()

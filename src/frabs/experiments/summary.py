@@ -173,6 +173,7 @@ def table(summary: dict[str, Any]) -> list[list[str]]:
         "best",
         "locks",
         "locks > 0.1 s",
+        "left lane",
         "eps",
         "<=5% best fixed",
     ]
@@ -188,8 +189,9 @@ def table(summary: dict[str, Any]) -> list[list[str]]:
                 f"{100 * s['best_share']:.0f} %",
                 str(s["locks"]),
                 str(s["locks_over_0.1s"]),
+                str(s.get("left_lane", "")),
                 f"{s['mean_eps']:.2f}",
-                "" if within is None else f"{100 * within:.0f} %",
+                "" if within is None else f"{100 * within:.1f} %",
             ]
         )
     return rows
