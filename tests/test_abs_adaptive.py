@@ -374,3 +374,20 @@ def test_a_split_road_is_braked_with_a_beta_per_side_and_stays_in_its_lane(model
     assert run.telemetry.y.abs().max() < LANE_MARGIN_M
     assert not run.wheel_lock
     assert stable and run.braking_distance_m < min(stable)
+
+
+def test_a_wheel_braked_at_the_dry_peak_does_not_lock_when_the_road_falls_to_ice(models):
+    """`standard`'s stop 204: 3.3 m into a stop from 13 m/s the road falls from 0.98 to
+    0.26 under front wheels that hold the dry road's torque. Released at 16 k they touched
+    a slip of 0.95 through the brake's lag; dumped at once when the road falls away (rule 6)
+    they do not, and the stop is not longer."""
+    from frabs.experiments import sampler, spec
+
+    standard = spec.load("standard")
+    item = sampler.sample_one(standard.sampler, standard.seed, 204, prefix="standard")
+    assert item["kind"] == "step-down" and item["mu_before"] > 0.95 > 0.3 > item["mu_after"]
+    scenario = sampler.resolve(item)
+    run = simulate(scenario, controller=adaptive_controller(CAR, models), seed=item["seed"])
+    ice = simulate(scenario, controller=make_controller("ice", CAR), seed=item["seed"])
+    assert not run.wheel_lock and run.max_slip < 0.95
+    assert run.braking_distance_m < ice.braking_distance_m  # the best fixed ABS that holds

@@ -322,3 +322,48 @@ def test_a_raise_below_t_min_climbs_back_at_the_raise_factor_then_at_k():
     np.testing.assert_allclose(
         raise_from(1200.0, FAST_RAISE, 10), 1200.0 + RATE * H * np.arange(1, 11)
     )
+
+
+def test_a_wheel_whose_road_fell_away_is_dumped_at_once():
+    """Rule 6: of the wheels that would lock, one whose excess torque has grown for
+    FALL_STEPS steps between FALL_AWAY and 1 times the applied torque is dumped at once; a
+    cycle's overshoot (a smaller excess), a steady excess, or one above the applied torque
+    (the rim's torsional mode, not a road) get the lock release's GUARD."""
+    from frabs.abs.controller import (
+        AP,
+        DUMP_RATE_FACTOR,
+        FALL_AWAY,
+        FALL_STEPS,
+        _fast_release,
+    )
+
+    p, s0 = pack(
+        abs_params.load(),
+        select="adaptive",
+        fixed_road=None,
+        radius=CAR.wheel_radius,
+        dt=H,
+        guard=GUARD_RATE_FACTOR,
+        deep=2.0,
+        vehicle=CAR,
+    )
+    acc, speed, slip, applied = -9.0, 12.0, 0.3, 1800.0
+
+    def factors(excesses):
+        s = s0.copy()
+        s[1] = s[AS.APPLIED] = applied  # front-left: commanded and applied 1800 N m
+        out = []
+        for excess in excesses:
+            # a wheel acceleration that gives this excess, held by the low-pass
+            w_dot = acc / CAR.wheel_radius - excess / CAR.wheel_inertia_front
+            s[AS.OMEGA_RATE] = w_dot
+            s[AS.OMEGA] = 40.0 - w_dot * H
+            out.append(_fast_release(p, s, 0, 40.0, slip, speed, acc, p[AP.RATE_FRONT]))
+        return out
+
+    growing = [applied * (FALL_AWAY + 0.05 * k) for k in range(1, FALL_STEPS + 2)]
+    assert factors(growing)[: FALL_STEPS - 1] == [GUARD_RATE_FACTOR] * (FALL_STEPS - 1)
+    assert factors(growing)[FALL_STEPS - 1 :] == [DUMP_RATE_FACTOR] * 2
+    assert set(factors([0.4 * applied + k for k in range(5)])) == {GUARD_RATE_FACTOR}
+    assert set(factors([0.8 * applied] * 5)) == {GUARD_RATE_FACTOR}
+    assert set(factors([1.1 * applied + k for k in range(5)])) == {GUARD_RATE_FACTOR}

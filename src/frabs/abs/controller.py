@@ -56,6 +56,15 @@ FAST_RELEASE_SPEED = 6.0
 #: carries a dump on; at GUARD_RATE_FACTOR the cycle falls to almost no torque (docs/abs.md).
 CEILING_SLIP = 0.25
 CEILING_RATE_FACTOR = 3.0
+#: A wheel that would lock is dumped at once (the command to zero in one step; the brake's
+#: own delay and lag still bound the torque's fall) when its road fell away: the excess
+#: torque has grown for FALL_STEPS steps in a row and lies between FALL_AWAY and 1 times
+#: the torque the brake applies. An excess above the applied torque (the road pushing the
+#: wheel backwards) is the wheel-tire torsional mode in the rim speed, not a road; ordinary
+#: cycles past the peak stay below FALL_AWAY (docs/abs.md, rule 6).
+FALL_AWAY = 0.5
+FALL_STEPS = 3
+DUMP_RATE_FACTOR = 1000.0
 
 
 class AP(IntEnum):
@@ -110,7 +119,10 @@ class AS(IntEnum):
     OMEGA_RATE = 23  # [rad/s^2] its derivative, low-passed over OMEGA_RATE_FILTER_TIME (4)
     BETA = 27  # the adaptive ABS's beta in force, left side: one road row (ROAD_FIELDS)
     BETA_RIGHT = 27 + ROAD_FIELDS  # ... right side (the same row unless the road is split)
-    N = 27 + 2 * ROAD_FIELDS
+    APPLIED = 27 + 2 * ROAD_FIELDS  # [N m] torque each brake applies, modelled (4 values)
+    EXCESS = 31 + 2 * ROAD_FIELDS  # [N m] each wheel's excess torque at the last step (4)
+    FALLING = 35 + 2 * ROAD_FIELDS  # [steps] how long each excess has grown past FALL_AWAY (4)
+    N = 39 + 2 * ROAD_FIELDS
 
 
 @nb.njit(cache=True, inline="always")
@@ -131,21 +143,35 @@ def beta_row(s, i):
 @nb.njit(cache=True, inline="always")
 def _fast_release(p, s, i, omega, slip, speed, acc, rate):
     """The fast release's rate factor for wheel ``i`` now (1: none), after updating its
-    low-passed angular acceleration: GUARD for a wheel that would lock before lowering at
-    ``rate`` relieves it, CEILING_RATE_FACTOR beyond CEILING_SLIP, none below FAST_SPEED."""
+    low-passed angular acceleration and its model of the applied torque: for a wheel that
+    would lock before lowering at ``rate`` relieves it, DUMP_RATE_FACTOR if its road fell
+    away, else GUARD; CEILING_RATE_FACTOR beyond CEILING_SLIP; none below FAST_SPEED."""
     h = p[AP.DT]
     if s[AS.OMEGA + i] == 0.0:
         s[AS.OMEGA + i] = omega
     rate_now = (omega - s[AS.OMEGA + i]) / h
     s[AS.OMEGA + i] = omega
     s[AS.OMEGA_RATE + i] += (rate_now - s[AS.OMEGA_RATE + i]) * min(1.0, h / OMEGA_RATE_FILTER_TIME)
+    # the torque the brake applies: its commands through a first-order lag over its delay
+    # and time constant (production ABS model the wheel pressure from their valve commands)
+    s[AS.APPLIED + i] += (s[3 * i + 1] - s[AS.APPLIED + i]) * min(1.0, h / p[AP.BRAKE_LAG])
     if speed <= p[AP.FAST_SPEED]:
+        s[AS.FALLING + i] = 0.0
         return 1.0
     inertia = p[AP.INERTIA_FRONT] if i < 2 else p[AP.INERTIA_REAR]
     radius = p[AP.RADIUS]
     # the torque beyond what the road takes, from the spin balance
     excess = inertia * (acc / radius - s[AS.OMEGA_RATE + i])
+    grew = excess > s[AS.EXCESS + i]
+    s[AS.EXCESS + i] = excess
+    applied = s[AS.APPLIED + i]
+    if grew and FALL_AWAY * applied < excess < applied:
+        s[AS.FALLING + i] += 1.0
+    else:
+        s[AS.FALLING + i] = 0.0
     if will_lock(slip, speed, excess, inertia, radius, rate, p[AP.BRAKE_LAG]):
+        if s[AS.FALLING + i] >= FALL_STEPS:
+            return DUMP_RATE_FACTOR
         return p[AP.GUARD]
     if slip > CEILING_SLIP:
         return CEILING_RATE_FACTOR

@@ -412,6 +412,9 @@ def generate_c(
         ("LOCKED_SLIP", fsm.LOCKED_SLIP, "[-] a locked wheel's slip"),
         ("CEILING_SLIP", controller.CEILING_SLIP, "[-] slip ceiling of the fast release"),
         ("CEILING_RATE_FACTOR", controller.CEILING_RATE_FACTOR, "[-] its rate factor"),
+        ("FALL_AWAY", controller.FALL_AWAY, "[-] road fell away: excess over applied torque"),
+        ("FALL_STEPS", float(controller.FALL_STEPS), "[steps] ... growing this long"),
+        ("DUMP_RATE_FACTOR", controller.DUMP_RATE_FACTOR, "[-] then dumped at once"),
         ("SPLIT_GAP", adaptive.SPLIT_GAP, "[-] front reads this far apart: a split road"),
         ("SPLIT_CAP", adaptive.SPLIT_CAP, "[-] high side's beta at most this above the low"),
         (
