@@ -345,26 +345,10 @@ def test_a_split_road_is_braked_with_a_beta_per_side_and_stays_in_its_lane(model
     side's (rule 11). With a driver keeping the lane the car stays in it and stops
     shorter than every fixed ABS that keeps it there without locking."""
     from frabs.experiments.summary import LANE_MARGIN_M
+    from stop_fixtures import straight_stop
 
-    raw = {
-        "name": "split",
-        "duration_s": 12.0,
-        "initial_speed": 20.0,
-        "sensors": True,
-        "road": {"friction": [[0.0, 0.3, 0.9], [1000.0, 0.3, 0.9]]},
-        "driver": {
-            "program": [
-                {"t": 0.0, "speed": 20.0},
-                {"t": 0.5, "speed": 20.0},
-                {"t": 0.5, "brake": 0.0},
-                {"t": 0.7, "brake": 0.9},
-                {"t": 12.0, "brake": 0.9},
-            ],
-            "steer": "lane",
-        },
-        "stop": {"on_standstill": True, "hold_s": 0.0},
-    }
-    scenario = scenarios.resolve(raw, "split")
+    split = [[0.0, 0.3, 0.9], [1000.0, 0.3, 0.9]]
+    scenario = straight_stop(split, "lane", v0=20.0, sensors=True, name="split")
     run = simulate(scenario, controller=adaptive_controller(CAR, models), seed=1)
     stable = []
     for mode in ROADS:

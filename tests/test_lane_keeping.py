@@ -9,7 +9,6 @@ import math
 import numpy as np
 import pytest
 
-from frabs import scenarios
 from frabs.abs.controller import make_controller
 from frabs.errors import FrabsError
 from frabs.experiments.summary import LANE_MARGIN_M
@@ -17,31 +16,14 @@ from frabs.lane_keeping import STEER_MAX, STEER_RATE, lane_steer
 from frabs.vehicle.params import VehicleParams
 from frabs.vehicle.simulator import initial_state, simulate
 from frabs.vehicle.states import S
+from stop_fixtures import straight_stop
 
 CAR = VehicleParams()
 
 
 def _stop(friction, steer, v0=25.0):
     """A full stop from ``v0`` [m/s] on ``friction`` (a scenario's road.friction)."""
-    raw = {
-        "name": "lane test",
-        "duration_s": 12.0,
-        "initial_speed": v0,
-        "sensors": False,
-        "road": {"friction": friction},
-        "driver": {
-            "program": [
-                {"t": 0.0, "speed": v0},
-                {"t": 0.5, "speed": v0},
-                {"t": 0.5, "brake": 0.0},
-                {"t": 0.7, "brake": 0.9},
-                {"t": 12.0, "brake": 0.9},
-            ],
-            "steer": steer,
-        },
-        "stop": {"on_standstill": True, "hold_s": 0.0},
-    }
-    return scenarios.resolve(raw, "lane test")
+    return straight_stop(friction, steer, v0=v0, name="lane test")
 
 
 def _pose(y=0.0, yaw=0.0, vx=20.0):

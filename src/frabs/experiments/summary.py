@@ -130,8 +130,7 @@ def summarize(frame, modes: list[str] | tuple[str, ...] | None = None) -> dict[s
         if lateral is not None:
             entry["left_lane"] = int((rows["max_lateral_m"] > LANE_MARGIN_M).sum())
         if mode not in FIXED_MODES and fixed:
-            ratio = d / best_fixed
-            entry["within_5pct_of_best_fixed"] = float(np.mean(ratio <= 1.0 + TOLERANCE))
+            entry["within_5pct_of_best_fixed"] = _share_within(d, best_fixed)
             entry["within_5pct_of_best_lock_free_fixed"] = _share_within(d, best_free)
             if lateral is not None:
                 entry["within_5pct_of_best_stable_fixed"] = _share_within(d, best_stable)
