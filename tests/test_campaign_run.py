@@ -74,6 +74,22 @@ def test_local_parallel_and_threads_match_serial(serial, tmp_path):
     _same(threaded.frame, serial.frame)
 
 
+def test_a_callers_worker_processes_give_the_same_rows(serial, tmp_path):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=context) as executor:
+        pooled = run_campaign(
+            SPEC,
+            tmp_path / "e.parquet",
+            CampaignInputs(),
+            Execution(workers=2, progress=False, executor=executor),
+        )
+        assert executor.submit(abs, -3).result() == 3  # the caller's processes keep running
+    _same(pooled.frame, serial.frame)
+
+
 def _free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))

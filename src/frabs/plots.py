@@ -28,28 +28,42 @@ NET_COLOURS = {
 }
 
 
-def _pyplot():
+def use_agg() -> None:
+    """Draw off screen (PNG and SVG files only; no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
+
+
+def _pyplot():
+    use_agg()
     import matplotlib.pyplot as plt
 
     return plt
 
 
+def close(fig) -> None:
+    """Let pyplot forget ``fig`` (it keeps every figure it made until it is closed)."""
+    _pyplot().close(fig)
+
+
 def save(fig, path: str | Path, formats: tuple[str, ...] = ("png",)) -> list[Path]:
     """Save ``fig`` as ``path`` with each extension in ``formats``, then close it (pyplot
     keeps every figure it made until it is closed); returns the files."""
+    import matplotlib
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     out = []
     for fmt in formats:
         target = path.with_suffix("." + fmt)
-        # no creation date in SVG metadata, so the same figure gives the same file
+        # no creation date in SVG metadata and fixed element ids (matplotlib draws them
+        # at random unless svg.hashsalt is set), so the same figure gives the same file
         metadata = {"Date": None} if fmt == "svg" else None
-        fig.savefig(target, dpi=120, bbox_inches="tight", metadata=metadata)
+        with matplotlib.rc_context({"svg.hashsalt": "frabs"}):
+            fig.savefig(target, dpi=120, bbox_inches="tight", metadata=metadata)
         out.append(target)
-    _pyplot().close(fig)
+    close(fig)
     return out
 
 

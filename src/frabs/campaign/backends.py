@@ -6,8 +6,8 @@ never depend on the backend: a task's rows depend only on its data.
 
 - :func:`run_serial`: one after another in this process.
 - :func:`run_local`: ``workers`` processes on this machine (no server), each
-  loading the compiled loop once; a task's modes can run on ``threads``
-  threads inside a worker.
+  loading the compiled loop once, or the processes of a caller's executor; a
+  task's modes can run on ``threads`` threads inside a worker.
 - :func:`run_dask`: an existing ``dask.distributed`` cluster at a scheduler
   address (``tcp://HOST:PORT``); the controllers are scattered to every
   worker once. The workers need frabs installed, not the models or files.
@@ -19,8 +19,8 @@ import multiprocessing
 import os
 import threading
 import time
-from collections.abc import Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from typing import Any
 
 from frabs.campaign import runner
@@ -58,12 +58,24 @@ def _local_task(task: dict) -> Rows:
 
 
 def run_local(
-    tasks: list[dict], controllers: dict, *, workers: int, threads: int = 1
+    tasks: list[dict],
+    controllers: dict,
+    *,
+    workers: int,
+    threads: int = 1,
+    executor: Executor | None = None,
 ) -> Iterator[Rows]:
-    """Run the tasks on ``workers`` local processes (spawned: no state is inherited)."""
+    """Run the tasks on ``workers`` local processes (spawned: no state is inherited), or
+    on ``executor``: worker processes the caller keeps (a pipeline's shared pool), to
+    which the controllers go with each task (a few hundred kB: far less than a spawn)."""
     if workers < 1:
         raise FrabsError(f"--workers must be at least 1, got {workers}")
     runner.warm_up()  # compile here once (on a cold cache); the workers then load it
+    if executor is not None:
+        yield from _bounded(
+            lambda task: executor.submit(_pooled_task, task, controllers, threads), tasks, workers
+        )
+        return
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(
         max_workers=workers,
@@ -72,11 +84,19 @@ def run_local(
         initargs=(controllers, threads, os.getpid()),
     )
     try:
-        # keep a bounded number of tasks in flight: memory stays flat on long campaigns
-        pending = iter(tasks)
-        running = set()
+        yield from _bounded(lambda task: pool.submit(_local_task, task), tasks, workers)
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _bounded(submit: Callable[[dict], Future], tasks: list[dict], workers: int) -> Iterator[Rows]:
+    """Each task's rows as it finishes, with a bounded number of tasks in flight (memory
+    stays flat on long campaigns)."""
+    pending = iter(tasks)
+    running = set()
+    try:
         for task in pending:
-            running.add(pool.submit(_local_task, task))
+            running.add(submit(task))
             if len(running) >= 4 * workers:
                 break
         while running:
@@ -85,9 +105,15 @@ def run_local(
                 yield future.result()
                 task = next(pending, None)
                 if task is not None:
-                    running.add(pool.submit(_local_task, task))
+                    running.add(submit(task))
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        for future in running:
+            future.cancel()
+
+
+def _pooled_task(task: dict, controllers: dict, threads: int) -> Rows:
+    runner.warm_up()
+    return runner.run_task(task, controllers, threads)
 
 
 def _dask_task(task: dict, controllers: dict, threads: int) -> Rows:

@@ -9,6 +9,7 @@ they pick.
 from __future__ import annotations
 
 import os
+from concurrent.futures import Executor
 from dataclasses import dataclass
 
 from frabs.campaign import budget
@@ -46,6 +47,11 @@ class Execution:
         Run budget in stops (:mod:`frabs.campaign.budget`; ``None``: the default).
     progress
         Show a progress bar on stderr (when it is a terminal).
+    executor
+        Local worker processes the caller keeps (a ``concurrent.futures`` executor whose
+        processes import frabs, e.g. a pipeline's pool shared by its stages): the stops
+        run there instead of on processes spawned for the run; ``workers`` still bounds
+        the tasks in flight.
     """
 
     scheduler: str | None = None
@@ -53,6 +59,7 @@ class Execution:
     threads: int = 1
     max_stops: int | None = None
     progress: bool = True
+    executor: Executor | None = None
 
     def check(self) -> None:
         """One-line errors for impossible execution options."""
@@ -97,4 +104,6 @@ def execute(tasks: list[dict], controllers: dict, execution: Execution, client=N
     workers = min(workers, max(1, len(tasks)))
     if workers == 1:
         return backends.run_serial(tasks, controllers, threads=threads)
-    return backends.run_local(tasks, controllers, workers=workers, threads=threads)
+    return backends.run_local(
+        tasks, controllers, workers=workers, threads=threads, executor=execution.executor
+    )

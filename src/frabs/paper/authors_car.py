@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from frabs.paper import published
+from frabs.paper.pool import save_figure
 from frabs.road import PAPER_FRICTION, road_names
 from frabs.vehicle.car import Car
 from frabs.vehicle.params import G
@@ -271,7 +272,7 @@ def run(
 
     rows = test_drive(car, nets, table, seed=seed, record=record)
     windows = [(e.start_s - 1.0, e.start_s + e.duration_s + 1.0) for e in runs["oracle"].events]
-    plots.save(
+    save_figure(
         plots.abs_comparison(
             {m: r.telemetry for m, r in runs.items()}, windows, car.vehicle.wheel_radius
         ),

@@ -40,7 +40,8 @@ def selection_figure(
     -------
     matplotlib.figure.Figure
     """
-    from frabs.plots import _pyplot, save
+    from frabs.paper.pool import save_figure
+    from frabs.plots import _pyplot
     from frabs.road import colour
 
     plt = _pyplot()
@@ -88,7 +89,7 @@ def selection_figure(
         ax_mu.set_title(title)
     fig.tight_layout()
     if path is not None:
-        save(fig, path)
+        save_figure(fig, path)
     return fig
 
 
@@ -96,12 +97,12 @@ def estimate_and_draw(model_dirs, tel, title: str, figure: Path) -> dict[str, Es
     """WTA and MSPRT over one log (by method), and their Fig. 8a-like figure at ``figure``
     (PNG and SVG)."""
     from frabs.estimation import estimate_log
-    from frabs.plots import save
+    from frabs.paper.pool import save_figure
 
     estimates = {m: estimate_log(model_dirs, tel, method=m) for m in ("wta", "msprt")}
     mu_abs = tel.column("mu_beta") if "mu_beta" in tel.frame else None
     fig = selection_figure(
         estimates["wta"], estimates["msprt"], mu_true=tel.column("mu"), mu_abs=mu_abs, title=title
     )
-    save(fig, figure, ("png", "svg"))
+    save_figure(fig, figure, ("png", "svg"))
     return estimates

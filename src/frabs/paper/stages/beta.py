@@ -10,6 +10,7 @@ from typing import Any
 
 from frabs import scenarios
 from frabs.paper import published
+from frabs.paper.pool import save_figure
 from frabs.paper.settings import Settings
 from frabs.road import road_classes, road_names
 from frabs.sim.simulator import simulate
@@ -82,7 +83,7 @@ def _figures(settings: Settings, out: Path, abs_table, knowledge) -> None:
     from frabs.sim.controllers import make_controller
 
     car, tire_set = settings.the_car.vehicle, settings.the_car.tire
-    plots.save(plots.manifolds(car, tire_set), out / "figures" / "fig6b_manifolds", ("png", "svg"))
+    save_figure(plots.manifolds(car, tire_set), out / "figures" / "fig6b_manifolds", ("png", "svg"))
     stop = dataclasses.replace(
         scenarios.load("straight-brake", road="wet", v0=30.0), log_rate_hz=1000.0
     )
@@ -99,7 +100,7 @@ def _figures(settings: Settings, out: Path, abs_table, knowledge) -> None:
         title="Standard ABS of wet road on wet road, front-left wheel",
         release_speed=abs_table.release_speed,
     )
-    plots.save(fig, out / "figures" / "fig6a_limit_cycle", ("png", "svg"))
+    save_figure(fig, out / "figures" / "fig6a_limit_cycle", ("png", "svg"))
 
 
 def _manifold_rows(the_car) -> list[dict[str, Any]]:

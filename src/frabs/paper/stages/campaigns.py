@@ -33,6 +33,7 @@ def car_campaign(settings: Settings, out: Path, nets: dict) -> dict[str, Any]:
 def _run(settings: Settings, out: Path, nets: dict, spec, *, car_run: bool = False):
     from frabs.campaign.engine import CampaignInputs, run_campaign
     from frabs.campaign.execution import Execution
+    from frabs.paper import pool
 
     model_dirs = [out / nets["models"][f"{settings.road_arch}-{road}"] for road in road_names()]
     inputs = CampaignInputs(
@@ -44,7 +45,7 @@ def _run(settings: Settings, out: Path, nets: dict, spec, *, car_run: bool = Fal
         spec,
         out / "campaigns" / f"{spec.name}.parquet",
         inputs,
-        Execution(workers=settings.workers, progress=False),
+        Execution(workers=settings.workers, progress=False, executor=pool.executor()),
     )
     return _rows(result, spec.name)
 

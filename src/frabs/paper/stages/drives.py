@@ -9,7 +9,7 @@ from typing import Any
 
 from frabs import scenarios
 from frabs.campaign.seeds import run_seed
-from frabs.paper.pool import map_jobs
+from frabs.paper.pool import map_jobs, save_figure
 from frabs.paper.settings import MAIN, ROAD_MODEL, Settings, folder, suffix
 from frabs.road import road_names
 from frabs.sim.simulator import simulate
@@ -57,6 +57,6 @@ def run(settings: Settings, out: Path) -> dict[str, Any]:
     done = dict(map_jobs(_drive_job, jobs, settings.workers))
     paths = {f"{w}/{n}_{r}{suffix(k)}": str(p) for w, n, r, k, _, p, _ in jobs}
     logs = {road: read_telemetry(paths[f"{MAIN}/training_{road}"]).frame for road in road_names()}
-    plots.save(plots.training_drives(logs), out / "figures" / "fig4a_training", ("png", "svg"))
+    save_figure(plots.training_drives(logs), out / "figures" / "fig4a_training", ("png", "svg"))
     rows = [done[(MAIN, "training", road, 0)] for road in road_names()]
     return {"rows": rows, "paths": paths}

@@ -11,7 +11,7 @@ import numpy as np
 
 from frabs.campaign.seeds import run_seed
 from frabs.paper import published
-from frabs.paper.pool import map_jobs
+from frabs.paper.pool import map_jobs, save_figure
 from frabs.paper.settings import MAIN, STIFFNESS, Settings, folder, suffix
 from frabs.road import road_names
 from frabs.telemetry import Telemetry, read_telemetry
@@ -160,7 +160,7 @@ def _fig11(out: Path, data: dict, archs) -> dict[str, Any]:
         preds = {arch: load_model(out / "models" / f"{arch}-{road}").predict(tel) for arch in archs}
         panels[road] = (tel, preds)
         bands[road] = _traction_bands(tel, preds)
-    plots.save(plots.predictions(panels), out / "figures" / "fig11_predictions", ("png", "svg"))
+    save_figure(plots.predictions(panels), out / "figures" / "fig11_predictions", ("png", "svg"))
     return {"traction": bands}
 
 

@@ -14,7 +14,7 @@ from typing import Any
 from frabs import scenarios
 from frabs.campaign.seeds import run_seed
 from frabs.paper import published
-from frabs.paper.pool import map_jobs
+from frabs.paper.pool import map_jobs, save_figure
 from frabs.paper.settings import MAIN, ROAD_MODEL, STIFFNESS, Settings, folder
 from frabs.road import road_classes, road_names
 from frabs.sim.simulator import simulate
@@ -113,7 +113,7 @@ def _figures(settings: Settings, out: Path, figure: dict, model_dirs, main: dict
         (e["start_s"] - 1.0, e["start_s"] + e["duration_s"] + 1.0)
         for e in figure["oracle"]["events"]
     ]
-    plots.save(
+    save_figure(
         plots.abs_comparison(logs, windows, settings.the_car.vehicle.wheel_radius),
         out / "figures" / "fig9_abs",
         ("png", "svg"),
@@ -124,7 +124,7 @@ def _figures(settings: Settings, out: Path, figure: dict, model_dirs, main: dict
         "Friction estimation on the test drive (the paper's scheme's own closed loop)",
         out / "figures" / "fig8a_estimation",
     )
-    plots.save(
+    save_figure(
         plots.seed_strips(main, [m for m in modes if m in main[(0, 0)]]),
         out / "figures" / "fig_table4_seeds",
         ("png", "svg"),
