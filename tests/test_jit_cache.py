@@ -32,7 +32,8 @@ def test_every_cached_kernel_is_keyed_by_its_module_sources():
                 continue
             locator = impl.locator
             assert isinstance(locator, _jit.SourceTreeLocator), value
-            assert Path(locator.get_cache_path()) == _jit.cache_dir(Path(module.__file__))
+            where = _jit.cache_dir(Path(module.__file__), value.py_func.__qualname__)
+            assert Path(locator.get_cache_path()) == where
             checked += 1
     assert checked > 50
 
@@ -70,7 +71,8 @@ def test_a_module_key_follows_what_it_imports_and_nothing_else(tmp_path):
     assert closure("tire.py") == ["table.py", "tire.py"]  # relative imports count
     assert closure("sub/kernel.py") == ["rule.py", "sub/kernel.py", "table.py"]
     before = {name: key(name) for name in ("loop.py", "tire.py", "sub/kernel.py")}
-    _jit._imports.cache_clear()
+    _jit._tree.cache_clear()  # the sources changed under this process
+    _jit._bound.cache_clear()
     (package / "rule.py").write_text("from frabs.table import LIMIT\nGAIN = 3.0\n")
     after = {name: key(name) for name in before}
     assert after["loop.py"] != before["loop.py"]
@@ -80,10 +82,53 @@ def test_a_module_key_follows_what_it_imports_and_nothing_else(tmp_path):
     assert key("loop.py") == after["loop.py"]
 
 
+def test_a_function_key_follows_what_the_function_can_reach(tmp_path):
+    package = _tree(
+        tmp_path,
+        {
+            "__init__.py": "",
+            "rule.py": "GAIN = 2.0\n",
+            "table.py": "LIMIT = 1.0\n",
+            "layout.py": "N = 3\n",
+            "other.py": "Y = 1\n",
+            "loop.py": (
+                "from frabs import rule\n"
+                "from frabs.table import LIMIT\n"
+                "from frabs.layout import N\n"
+                "import frabs.other as other\n"
+                "SIZE = N + 1\n"  # the module's own code: every function's
+                "def _helper(x):\n    return x * rule.GAIN\n"
+                "def drive(x):\n    return _helper(x) + LIMIT\n"
+                "def start(x):\n    return x + SIZE\n"
+                "def spare(x):\n    return other.Y\n"
+                "def outer():\n    def inner():\n        return rule.GAIN\n    return inner\n"
+            ),
+        },
+    )
+
+    def closure(function):
+        found = _jit.source_closure(package / "loop.py", package, function)
+        return [str(p.relative_to(package)) for p in found]
+
+    assert closure("drive") == ["layout.py", "loop.py", "rule.py", "table.py"]
+    assert closure("start") == ["layout.py", "loop.py"]
+    assert closure("spare") == ["layout.py", "loop.py", "other.py"]
+    whole = ["layout.py", "loop.py", "other.py", "rule.py", "table.py"]
+    assert closure(None) == whole
+    assert closure("outer.<locals>.inner") == whole  # not top-level: the module's key
+    before = {f: _jit.source_key(package / "loop.py", package, f) for f in ("drive", "start")}
+    (package / "rule.py").write_text("GAIN = 3.0\n")
+    after = {f: _jit.source_key(package / "loop.py", package, f) for f in ("drive", "start")}
+    assert after["drive"] != before["drive"]  # reaches the rule through its helper
+    assert after["start"] == before["start"]
+
+
 def test_an_edit_of_a_rule_leaves_the_car_and_estimator_kernels_cached():
-    loop = _jit.source_closure(PACKAGE / "sim" / "loop.py")
+    loop = PACKAGE / "sim" / "loop.py"
     peak = PACKAGE / "abs" / "peak.py"
-    assert peak in loop  # the loop runs the rule: it recompiles
+    assert peak in _jit.source_closure(loop, function="drive")  # runs the rule: recompiles
+    for function in ("start", "finish"):  # never run the controller
+        assert peak not in _jit.source_closure(loop, function=function), function
     for unaffected in ("vehicle/tire.py", "vehicle/dynamics.py", "estimation/kernels.py"):
         assert peak not in _jit.source_closure(PACKAGE / unaffected), unaffected
 

@@ -4,13 +4,16 @@ the lines said while they compile.
 numba's own on-disk cache checks only the source file of each function, so a kernel
 that inlines constants or calls kernels of another module (the state and parameter
 indices, the tire model) could be loaded stale after that other module changed. frabs
-therefore keys the cache of each module's kernels by a digest of that module's source
-and of every frabs module it imports, transitively (:func:`source_key`): an edit of one
-rule recompiles the kernels that import it, and loads the others from the cache.
+therefore keys the cache of each kernel by a digest of its module's source and of the
+frabs modules the kernel can reach (:func:`source_key`): those its body, the module's
+functions it calls and the module's own top-level code name, and everything those
+import, transitively. An edit of one rule recompiles the kernels that can call it, and
+loads the others from the cache (the loop's start and finish do not run the controller:
+an edit of the ABS leaves them cached).
 
 The directory is ``$NUMBA_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/frabs/numba``
-(``~/.cache/frabs/numba``), with one folder per module and digest
-(``sim.loop-<digest>``). Every module that defines kernels imports this module before
+(``~/.cache/frabs/numba``), with one folder per kernel and digest
+(``sim.loop.start-<digest>``). Every module that defines kernels imports this module before
 its first ``@numba.njit(cache=True)`` (a package's ``__init__`` does it for its modules).
 """
 
@@ -53,36 +56,92 @@ def _module_level(tree: ast.Module) -> Iterator[ast.AST]:
 
 
 @functools.cache
-def _imports(path: Path, package: Path) -> frozenset[Path]:
-    """The frabs source files the module at ``path`` imports when it is imported."""
-    tree = ast.parse(path.read_bytes(), filename=str(path))
+def _tree(path: Path) -> ast.Module:
+    return ast.parse(path.read_bytes(), filename=str(path))
+
+
+@functools.cache
+def _bound(path: Path, package: Path) -> dict[str, frozenset[Path]]:
+    """The names the module at ``path`` binds by its module-level imports of frabs
+    modules, each with the source files of the module it comes from."""
     here = ["frabs", *path.relative_to(package).with_suffix("").parts]
-    names: list[str] = []
-    for node in _module_level(tree):
+    bound: dict[str, set[Path]] = {}
+
+    def bind(name: str, module: str) -> None:
+        if module == "frabs" or module.startswith("frabs."):
+            bound.setdefault(name, set()).update(_module_files(module, package))
+
+    for node in _module_level(_tree(path)):
         if isinstance(node, ast.Import):
-            names += [alias.name for alias in node.names]
+            for alias in node.names:
+                bind(alias.asname or alias.name.split(".")[0], alias.name)
         elif isinstance(node, ast.ImportFrom):
             if node.level:  # relative: from the package that holds this module
                 up = here[: len(here) - node.level]
                 module = ".".join(up + ([node.module] if node.module else []))
             else:
                 module = node.module or ""
-            submodules = [f"{module}.{alias.name}" for alias in node.names]
-            found_here = [name for name in submodules if _module_files(name, package)]
-            names += found_here  # ``from frabs.abs import peak``: peak, not abs/__init__
-            if len(found_here) < len(submodules):
-                names.append(module)  # a name defined in the module itself
-    found = set()
-    for name in names:
-        if name == "frabs" or name.startswith("frabs."):
-            found.update(_module_files(name, package))
-    return frozenset(found - {path})
+            for alias in node.names:
+                sub = f"{module}.{alias.name}"
+                # ``from frabs.abs import peak``: peak, not abs/__init__
+                bind(alias.asname or alias.name, sub if _module_files(sub, package) else module)
+    return {name: frozenset(files - {path}) for name, files in bound.items()}
 
 
-def source_closure(path: Path, package: Path = _PACKAGE) -> list[Path]:
-    """``path`` and every frabs source file it imports, transitively, sorted."""
+def _imports(path: Path, package: Path) -> frozenset[Path]:
+    """The frabs source files the module at ``path`` imports when it is imported."""
+    return frozenset().union(*_bound(path, package).values())
+
+
+def _names(node: ast.AST) -> set[str]:
+    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+
+
+def _used_names(path: Path, name: str) -> set[str] | None:
+    """The global names the top-level function ``name`` of the module at ``path`` may
+    read: those in its body and in the bodies of the module's functions it names,
+    transitively, and those the module's own top-level code reads (its constants, records
+    and decorators are built from them). None if ``name`` is no top-level function."""
+    tree = _tree(path)
+    functions = {
+        node.name: node
+        for node in tree.body
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+    }
+    if name not in functions:
+        return None
+    used = {"*"}  # whatever ``from frabs.x import *`` binds: it names nothing to follow
+    for node in tree.body:  # the module's top-level code, less its imports and functions
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for part in (*node.decorator_list, *node.args.defaults, *node.args.kw_defaults):
+                if part is not None:
+                    used |= _names(part)
+        elif not isinstance(node, (ast.Import, ast.ImportFrom)):
+            used |= _names(node)
+    todo, seen = [name], set()
+    while todo:
+        current = todo.pop()
+        if current in seen:
+            continue
+        seen.add(current)
+        found = _names(functions[current])
+        used |= found
+        todo.extend(found & functions.keys())
+    return used
+
+
+def source_closure(path: Path, package: Path = _PACKAGE, function: str | None = None) -> list[Path]:
+    """``path`` and every frabs source file it imports, transitively, sorted; with
+    ``function`` (a top-level function's name), only the imports that function can reach
+    (:func:`_used_names`), then everything those modules import."""
+    path = Path(path).resolve()
     seen: set[Path] = set()
-    todo = [Path(path).resolve()]
+    todo = [path]
+    names = _used_names(path, function) if function else None
+    if names is not None:
+        seen.add(path)
+        bound = _bound(path, package)
+        todo = [file for name in names & bound.keys() for file in bound[name]]
     while todo:
         current = todo.pop()
         if current not in seen:
@@ -91,11 +150,11 @@ def source_closure(path: Path, package: Path = _PACKAGE) -> list[Path]:
     return sorted(seen)
 
 
-def source_key(path: Path, package: Path = _PACKAGE) -> str:
-    """Digest of the sources the kernels of the module at ``path`` may depend on: its own
-    and those of :func:`source_closure`."""
+def source_key(path: Path, package: Path = _PACKAGE, function: str | None = None) -> str:
+    """Digest of the sources the kernels of the module at ``path`` (or its top-level
+    ``function`` alone) may depend on: its own and those of :func:`source_closure`."""
     digest = hashlib.sha256()
-    for source in source_closure(path, package):
+    for source in source_closure(path, package, function):
         digest.update(str(source.relative_to(package)).encode())
         digest.update(source.read_bytes())
     return digest.hexdigest()[:16]
@@ -110,17 +169,20 @@ def cache_root() -> Path:
 
 
 @functools.cache
-def _module_key(path: Path) -> str:
-    """:func:`source_key` of a module of this package, once per process (its kernels,
-    a hundred of them, each ask; the sources of a running process do not change)."""
-    return source_key(path)
+def _kernel_key(path: Path, function: str | None) -> str:
+    """:func:`source_key` of a module of this package or one of its functions, once per
+    process (a hundred kernels ask; the sources of a running process do not change)."""
+    return source_key(path, function=function)
 
 
-def cache_dir(path: Path) -> Path:
-    """The folder that holds the compiled kernels of the frabs module at ``path``."""
+def cache_dir(path: Path, function: str | None = None) -> Path:
+    """The folder that holds the compiled kernels of the frabs module at ``path``, or of
+    its top-level ``function`` alone (a nested function's: the module's)."""
     path = Path(path).resolve()
     module = ".".join(path.relative_to(_PACKAGE).with_suffix("").parts)
-    return cache_root() / f"{module}-{_module_key(path)}"
+    if function is not None and _used_names(path, function) is not None:
+        return cache_root() / f"{module}.{function}-{_kernel_key(path, function)}"
+    return cache_root() / f"{module}-{_kernel_key(path, None)}"
 
 
 class SourceTreeLocator(UserProvidedCacheLocator):
@@ -129,7 +191,7 @@ class SourceTreeLocator(UserProvidedCacheLocator):
 
     def __init__(self, py_func, py_file) -> None:
         super().__init__(py_func, py_file)
-        self._cache_path = str(cache_dir(Path(py_file)))
+        self._cache_path = str(cache_dir(Path(py_file), py_func.__qualname__))
 
     @classmethod
     def from_function(cls, py_func, py_file):
