@@ -54,7 +54,10 @@ def run(settings: Settings, out: Path) -> dict[str, Any]:
                     path = out / "telemetry" / folder(world) / f"{name}_{road}{suffix(rep)}.parquet"
                     seed = run_seed(settings.seed, name, rep, i)
                     jobs.append((world, name, road, rep, seed, path, settings.the_car))
-    done = dict(map_jobs(_drive_job, jobs, settings.workers))
+    # the long training drives first, so that the stage does not end on one of them
+    done = dict(
+        map_jobs(_drive_job, sorted(jobs, key=lambda j: j[1] != "training"), settings.workers)
+    )
     paths = {f"{w}/{n}_{r}{suffix(k)}": str(p) for w, n, r, k, _, p, _ in jobs}
     logs = {road: read_telemetry(paths[f"{MAIN}/training_{road}"]).frame for road in road_names()}
     save_figure(plots.training_drives(logs), out / "figures" / "fig4a_training", ("png", "svg"))

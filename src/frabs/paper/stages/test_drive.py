@@ -44,6 +44,9 @@ def run(settings: Settings, out: Path, nets: dict, abs_table) -> dict[str, Any]:
             probes=world == MAIN,
             figure_dir=out / "telemetry" / folder(world),
         )
+    # the longest jobs first (the estimating modes, with their 1 kHz logs), so that the
+    # stage does not end on one long job while the other workers idle; results are keyed
+    jobs.sort(key=lambda job: (job["models"] is None, -len(job["modes"])))
     results = map_jobs(sweep.run_job, jobs, settings.workers)
     pairs = {world: sweep.pair_runs(results, world) for world in settings.worlds()}
     figure = pairs[MAIN][(0, 0)]
