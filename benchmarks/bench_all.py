@@ -25,7 +25,11 @@ Figures:
   (Q nets + MSPRT + four FSMs) called from Python and in the generated C (``frabs bench``)
   [us], and ``frabs campaign --spec standard`` with ``--campaign-stops`` stops and the
   spec's 8 modes [s];
-* with ``--quick`` and ``--full``: ``frabs reproduce --quick`` and the full run [s].
+* with ``--quick`` and ``--full``: ``frabs reproduce --quick`` and the full run [s];
+* with ``--edit-rule``: the first ``frabs simulate --v0 5`` after an edit of one constant of
+  one rule (``PEAK_DELAY`` of ``abs/peak.py`` set to a value no run had before, in a copy
+  of the tree's sources put first on ``PYTHONPATH``): what recompiles then [s]. The kernels
+  compiled for the edited copy are removed from the cache afterwards.
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -81,8 +87,9 @@ def remove_tree(where: Path) -> None:
 class Tree:
     """One tree under measurement: its Python, run in an empty working directory."""
 
-    def __init__(self, name: str, python: Path, work: Path) -> None:
+    def __init__(self, name: str, python: Path, work: Path, root: Path) -> None:
         self.name = name
+        self.root = root  # the tree's checkout
         self.python = str(python)
         self.work = work / name
         self.work.mkdir(parents=True, exist_ok=True)
@@ -91,12 +98,13 @@ class Tree:
         self.env.pop("PYTHONPATH", None)
         self.repetition = 0
 
-    def run(self, *args: str) -> tuple[float, str]:
+    def run(self, *args: str, env: dict | None = None) -> tuple[float, str]:
         """Wall time [s] and stdout of ``python ARGS`` (a failure stops the benchmark)."""
         start = time.perf_counter()
         done = subprocess.run(
-            [self.python, *args], capture_output=True, text=True, cwd=self.work, env=self.env
-        )
+            [self.python, *args], capture_output=True, text=True, cwd=self.work,
+            env=env or self.env,
+        )  # fmt: skip
         wall = time.perf_counter() - start
         if done.returncode not in (0, 2):
             raise SystemExit(f"{self.name}: {' '.join(args)} failed:\n{done.stderr[-2000:]}")
@@ -150,7 +158,34 @@ def figures(args: argparse.Namespace) -> dict[str, tuple[str, bool, Callable[[Tr
         out["reproduce --quick [s]"] = ("s", False, lambda t: _reproduce(t, quick=True))
     if args.full:
         out["reproduce (full) [s]"] = ("s", False, lambda t: _reproduce(t, quick=False))
+    if args.edit_rule:
+        out["simulate after an edit of one rule [s]"] = ("s", False, _edit_rule)
     return out
+
+
+def _edit_rule(tree: Tree) -> float:
+    """Wall time of the first simulate after an edit of one rule's constant."""
+    from frabs._jit import cache_root
+
+    copy = tree.work / "edited"
+    shutil.rmtree(copy, ignore_errors=True)
+    shutil.copytree(tree.root / "src", copy, ignore=shutil.ignore_patterns("__pycache__"))
+    rule = copy / "frabs" / "abs" / "peak.py"
+    value = 0.02 + (time.time_ns() % 10**6) * 1e-12  # a source no run compiled before
+    text, found = re.subn(r"(?m)^PEAK_DELAY = .*$", f"PEAK_DELAY = {value!r}", rule.read_text())
+    if found != 1:
+        raise SystemExit(f"{tree.name}: no PEAK_DELAY in {rule}")
+    rule.write_text(text)
+    env = dict(tree.env, PYTHONPATH=str(copy))
+    root = cache_root()
+    before = set(root.iterdir()) if root.is_dir() else set()
+    try:
+        wall, _ = tree.run("-m", "frabs", "simulate", "--v0", "5", env=env)
+    finally:
+        for made in set(root.iterdir()) - before:
+            shutil.rmtree(made, ignore_errors=True)
+        shutil.rmtree(copy, ignore_errors=True)
+    return wall
 
 
 def _gym(tree: Tree) -> float:
@@ -210,6 +245,9 @@ def main() -> None:
     parser.add_argument("--campaign-stops", type=int, default=100)
     parser.add_argument("--quick", action="store_true", help="also frabs reproduce --quick")
     parser.add_argument("--full", action="store_true", help="also the full frabs reproduce")
+    parser.add_argument(
+        "--edit-rule", action="store_true", help="also simulate after an edit of one rule"
+    )
     parser.add_argument("--keep", type=Path, help="keep the baseline tree and outputs here")
     parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
     args = parser.parse_args()
@@ -217,8 +255,9 @@ def main() -> None:
     work.mkdir(parents=True, exist_ok=True)
     print(f"baseline {args.baseline}: worktree and venv in {work}", file=sys.stderr)
     try:
-        base = Tree("baseline", baseline_tree(args.baseline, work / "baseline"), work / "runs")
-        new = Tree("new", Path(sys.executable), work / "runs")
+        base_python = baseline_tree(args.baseline, work / "baseline")
+        base = Tree("baseline", base_python, work / "runs", work / "baseline" / "tree")
+        new = Tree("new", Path(sys.executable), work / "runs", REPO)
         for tree in (new, base):
             print(f"{tree.name}: compiling its kernels if not cached", file=sys.stderr)
             tree.run("-m", "frabs", "simulate", "--v0", "5")
