@@ -71,6 +71,30 @@ def _relu_mask(z: Tensor) -> Tensor:
     return z > 0  # bool; multiplying a float tensor by it promotes to float
 
 
+class _Scratch:
+    """Small tensors a forward pass refills from Python floats at every call.
+
+    Training calls ``forward`` with Python-float scalars thousands of times: writing
+    the coefficients into a kept tensor (through its numpy view) costs less than
+    building a new one with ``torch.tensor`` and ``torch.cat``, and stores the same
+    values. A buffer is valid until the next ``forward`` (the ``cache`` it returns
+    refers to it); one set per dtype and per inference mode (torch refuses in-place
+    writes into an inference tensor outside inference mode).
+    """
+
+    def __init__(self) -> None:
+        self._store: dict[tuple, tuple[Tensor, np.ndarray]] = {}
+
+    def get(self, name: str, size: int, dtype) -> tuple[Tensor, np.ndarray]:
+        """The buffer ``name`` of ``size`` elements and its numpy view."""
+        key = (name, size, dtype, torch.is_inference_mode_enabled())
+        hit = self._store.get(key)
+        if hit is None:
+            buffer = torch.empty(size, dtype=dtype)
+            hit = self._store[key] = (buffer, buffer.numpy())
+        return hit
+
+
 def smooth_limit_torch(x: Tensor, p: float) -> tuple[Tensor, Tensor]:
     """``f(x) = x (1 + x^p)^(-1/p)`` and ``f'(x) = (1 + x^p)^(-1/p - 1)`` for ``x >= 0``.
 
@@ -109,6 +133,7 @@ class MSNNTorch:
         self.rf = cfg.r_f
         self.rr = cfg.r_r
         self.p = float(cfg.hyper.fl_sharpness)
+        self._scratch = _Scratch()
 
     def features(self, win: Windows) -> dict[str, np.ndarray]:
         cfg = self.cfg
@@ -132,16 +157,19 @@ class MSNNTorch:
         mD = m + 2.0 * (w["I_wf"] / rf**2 + w["I_wr"] / rr**2)  # m times the denominator of (5)
         D = mD / m
         bias = w["b4"] if self.fl else w["b4"] + w["b2"]  # the constant terms of (1)
-        if isinstance(mD, float):
-            radii = torch.tensor([1.0 / (rf * mD), 1.0 / (rr * mD)], dtype=X["xr"].dtype)
-            coef = torch.tensor(
-                [-w["k_d"] / mD, -w["c_v"] / mD, -w["c_r"] / D, -1.0 / D, bias], dtype=X["xr"].dtype
-            )
+        F_e = w["F_e"].reshape(-1)
+        if isinstance(mD, float):  # training's path: the scalars are Python floats
+            dtype, n_e = X["xr"].dtype, F_e.shape[0]
+            radii, radii_np = self._scratch.get("radii", 2, dtype)
+            c_r, c_r_np = self._scratch.get("c_r", n_e + 5, dtype)
+            radii_np[:] = (1.0 / (rf * mD), 1.0 / (rr * mD))
+            torch.mul(F_e, 1.0 / (rr * mD), out=c_r[:n_e])
+            c_r_np[n_e:] = (-w["k_d"] / mD, -w["c_v"] / mD, -w["c_r"] / D, -1.0 / D, bias)
         else:  # differentiable path: physical parameters are tensors
             radii = torch.stack([1.0 / (rf * mD), 1.0 / (rr * mD)])
             coef = torch.stack([-w["k_d"] / mD, -w["c_v"] / mD, -w["c_r"] / D, -1.0 / D, bias])
+            c_r = torch.cat([F_e * (1.0 / (rr * mD)), coef])
         c_b = torch.mv(joint(w, "F_fr", "F_f", "F_r").t(), radii)
-        c_r = torch.cat([w["F_e"].reshape(-1) * (1.0 / (rr * mD)), coef])
         a_mb = torch.mv(X["phib"], c_b)  # braking part of eq. (5), <= 0 when braking
         a_mr = torch.mv(X["xr"], c_r)  # drive torque, drag, rolling, slope (+ the biases)
         z1 = torch.mm(X["pbn1"], joint(w, "W1b", "W1", "b1"))
@@ -244,6 +272,7 @@ class AuthorsTorch:
         self.ce = 1.0 / cfg.r_r
         self.K = 2.0 * (cfg.I_wf / cfg.r_f**2 + cfg.I_wr / cfg.r_r**2)
         self.nb = cfg.hyper.n * cfg.hyper.N
+        self._scratch = _Scratch()
 
     def features(self, win: Windows) -> dict[str, np.ndarray]:
         cfg = self.cfg
@@ -265,10 +294,14 @@ class AuthorsTorch:
             -w["c_v"] / mK + w["k_v"],
             -w["c_r"] * self.cfg.g * m / mK + w["b2"] + w["b_v2"] + w["b_v"],
         ]
-        tail = torch.tensor(scalars, dtype=dtype) if isinstance(mK, float) else torch.stack(scalars)
-        coef = torch.cat(
-            [w["F_b"].reshape(-1) * (self.cb / mK), w["F_e"].reshape(-1) * (self.ce / mK), tail]
-        )
+        F_b, F_e = w["F_b"].reshape(-1), w["F_e"].reshape(-1)
+        if not isinstance(mK, float):  # differentiable path: physical parameters are tensors
+            return torch.cat([F_b * (self.cb / mK), F_e * (self.ce / mK), torch.stack(scalars)]), mK
+        nb, ne = F_b.shape[0], F_e.shape[0]
+        coef, coef_np = self._scratch.get("coef", nb + ne + 3, dtype)
+        torch.mul(F_b, self.cb / mK, out=coef[:nb])
+        torch.mul(F_e, self.ce / mK, out=coef[nb : nb + ne])
+        coef_np[nb + ne :] = scalars
         return coef, mK
 
     def forward(self, w: Weights, X: dict[str, Tensor]) -> tuple[Tensor, dict[str, Any]]:

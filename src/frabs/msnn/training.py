@@ -139,7 +139,7 @@ class FlatParams:
         self._tg_exp, self._tg_lin = self.theta_g[:e], self.theta_g[e:]
         self.scalar_names = [s.name for s in exp_s + lin_s]
         self._w_scalars = self.w[s0:s1]
-        self._g_scalars = self.g[s0:s1]
+        self._g_scalars = self.g[s0:s1].numpy()  # written from Python floats, no tensor
         self.w_views: dict[str, Any] = {}
         self.g_views: dict[str, Any] = {}
         for spec in exp_a + lin_a:
@@ -154,6 +154,7 @@ class FlatParams:
             shape = (2, -1) if same else (self.specs[first].shape[0] + 1, -1)
             self.w_views[name] = self.w[a:b].view(shape)
             self.g_views[name] = self.g[a:b].view(shape)
+        self._fast: dict[str, Any] = dict(self.w_views)
         self.refresh()
 
     def refresh(self) -> None:
@@ -164,15 +165,17 @@ class FlatParams:
         torch.mul(self._theta_lin, self.scale_lin, out=self._w_lin)
 
     def fast_weights(self) -> dict[str, Any]:
-        """Named weights: tensor views, and Python floats for the scalars."""
-        weights = dict(self.w_views)
+        """Named weights: tensor views, and Python floats for the scalars.
+
+        The same dictionary every call, its scalars updated: valid until the next call.
+        """
+        weights = self._fast
         weights.update(zip(self.scalar_names, self._w_scalars.tolist(), strict=True))
         return weights
 
     def set_scalar_grads(self, grads: dict[str, float]) -> None:
         """Store the scalar gradients returned by an architecture's ``backward``."""
-        values = [grads[name] for name in self.scalar_names]
-        self._g_scalars.copy_(self._torch.tensor(values, dtype=self.g.dtype))
+        self._g_scalars[:] = [grads[name] for name in self.scalar_names]
 
     def theta_grad(self):
         """Gradient with respect to the raw parameters, with the physical prior's term."""
@@ -207,22 +210,27 @@ class Adam:
     ):
         import torch
 
+        self._torch = torch
         self.theta = theta
         self.lr = lr
         self.b1, self.b2 = betas
         self.eps = eps
         self.m = torch.zeros_like(theta)
         self.v = torch.zeros_like(theta)
+        self.denom = torch.empty_like(theta)
         self.t = 0
 
     def step(self, grad) -> None:
         """One update of ``theta`` in place."""
+        torch = self._torch
         self.t += 1
         self.m.lerp_(grad, 1.0 - self.b1)
         self.v.mul_(self.b2).addcmul_(grad, grad, value=1.0 - self.b2)
         bias1 = 1.0 - self.b1**self.t
         bias2 = 1.0 - self.b2**self.t
-        denom = (self.v.sqrt() / math.sqrt(bias2)).add_(self.eps)
+        denom = self.denom
+        torch.sqrt(self.v, out=denom)
+        denom.div_(math.sqrt(bias2)).add_(self.eps)
         self.theta.addcdiv_(self.m, denom, value=-self.lr / bias1)
 
 
@@ -562,8 +570,13 @@ class _Loop:
         self.keys = list(self.X)
         self.shuffled = {k: torch.empty_like(v) for k, v in self.X.items()}
         self.y_shuffled = torch.empty_like(self.y)
-        self.batches = [torch.split(self.shuffled[k], opts.batch_size) for k in self.keys]
-        self.y_batches = torch.split(self.y_shuffled, opts.batch_size)
+        # every mini-batch's views of the shuffled buffers, built once
+        splits = [torch.split(self.shuffled[k], opts.batch_size) for k in self.keys]
+        y_batches = torch.split(self.y_shuffled, opts.batch_size)
+        self.batches = [
+            (yb, dict(zip(self.keys, parts, strict=True)))
+            for yb, *parts in zip(y_batches, *splits, strict=True)
+        ]
         self.optimizer = Adam(params.theta, opts.lr)
 
     def run(self, generator, bar) -> _Fit:
@@ -613,22 +626,21 @@ class _Loop:
         for name, v in self.X.items():  # preallocated buffers: no page faults per epoch
             torch.index_select(v, 0, perm, out=self.shuffled[name])
         torch.index_select(self.y, 0, perm, out=self.y_shuffled)
-        sse = torch.zeros((), dtype=torch.float64)
-        for yb, *parts in zip(self.y_batches, *self.batches, strict=True):
-            batch = dict(zip(self.keys, parts, strict=True))
+        sse = 0.0  # float64 sums in the batches' order, as a tensor would add them
+        for yb, batch in self.batches:
             params.refresh()
             w = params.fast_weights()
             out, cache = impl.forward(w, batch)
             err = out - yb
-            batch_sse = torch.dot(err, err)
+            batch_sse = float(torch.dot(err, err))
             sse += batch_sse
             if rmse_loss:  # d sqrt(mean e^2) / d out = e / (S_b rmse_b)
-                factor = 1.0 / math.sqrt(max(float(batch_sse) * yb.shape[0], 1e-300))
+                factor = 1.0 / math.sqrt(max(batch_sse * yb.shape[0], 1e-300))
             else:  # d mean e^2 / d out = 2 e / S_b
                 factor = 2.0 / yb.shape[0]
             params.set_scalar_grads(impl.backward(w, batch, cache, err * factor, params.g_views))
             self.optimizer.step(params.theta_grad())
-        return float(sse) / S
+        return sse / S
 
 
 def _result(arch, opts: TrainOptions, base_cfg, fit: _Fit, logs, train_win, val_win):
