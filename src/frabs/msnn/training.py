@@ -119,24 +119,25 @@ class FlatParams:
         self.theta = torch.tensor(
             np.concatenate([theta0[s.name].ravel() for s in ordered]), dtype=dt
         )
-        base = np.concatenate([s.base.ravel() for s in ordered])
-        self.base_exp = torch.tensor(base[:e], dtype=dt)
-        self.scale_lin = torch.tensor(base[e:], dtype=dt)
+        base = np.concatenate([s.base.ravel() for s in ordered]).astype(np.float64)
         # the prior acts on ln(p / p_nominal), the raw parameter of exp-kind physical values
         mask = np.concatenate(
             [np.full(s.size, 1.0 if s.physical and s.kind == "exp" else 0.0) for s in ordered]
         )
         self.prior = float(prior)
         self.prior_grad = torch.tensor(2.0 * self.prior * mask, dtype=dt)
-        self.prior_mask = torch.tensor(mask, dtype=dt)
         self.w = torch.empty_like(self.theta)
         self.g = torch.zeros_like(self.theta)
         self.theta_g = torch.zeros_like(self.theta)
-        # fixed views used at every step
-        self._theta_exp, self._theta_lin = self.theta[:e], self.theta[e:]
-        self._w_exp, self._w_lin = self.w[:e], self.w[e:]
-        self._g_exp, self._g_lin = self.g[:e], self.g[e:]
-        self._tg_exp, self._tg_lin = self.theta_g[:e], self.theta_g[e:]
+        # fixed views used at every step; the products, exact in IEEE arithmetic whoever
+        # computes them, go through numpy, whose call costs a third of torch's
+        self._theta_exp = self.theta[:e]
+        self._w_exp = self.w[:e]
+        self._n_theta_lin = self.theta.numpy()[e:]
+        self._n_w_exp, self._n_w_lin = self.w.numpy()[:e], self.w.numpy()[e:]
+        self._n_g_exp, self._n_g_lin = self.g.numpy()[:e], self.g.numpy()[e:]
+        self._n_tg_exp, self._n_tg_lin = self.theta_g.numpy()[:e], self.theta_g.numpy()[e:]
+        self._n_base_exp, self._n_scale_lin = base[:e], base[e:]
         self.scalar_names = [s.name for s in exp_s + lin_s]
         self._w_scalars = self.w[s0:s1]
         self._g_scalars = self.g[s0:s1].numpy()  # written from Python floats, no tensor
@@ -159,10 +160,9 @@ class FlatParams:
 
     def refresh(self) -> None:
         """Recompute the weights from the raw parameters (in place)."""
-        torch = self._torch
-        torch.exp(self._theta_exp, out=self._w_exp)
-        self._w_exp.mul_(self.base_exp)
-        torch.mul(self._theta_lin, self.scale_lin, out=self._w_lin)
+        self._torch.exp(self._theta_exp, out=self._w_exp)  # torch's exp: not numpy's bits
+        np.multiply(self._n_w_exp, self._n_base_exp, out=self._n_w_exp)
+        np.multiply(self._n_theta_lin, self._n_scale_lin, out=self._n_w_lin)
 
     def fast_weights(self) -> dict[str, Any]:
         """Named weights: tensor views, and Python floats for the scalars.
@@ -179,10 +179,9 @@ class FlatParams:
 
     def theta_grad(self):
         """Gradient with respect to the raw parameters, with the physical prior's term."""
-        torch = self._torch
-        torch.mul(self._g_exp, self._w_exp, out=self._tg_exp)
-        torch.mul(self._g_lin, self.scale_lin, out=self._tg_lin)
-        if self.prior:
+        np.multiply(self._n_g_exp, self._n_w_exp, out=self._n_tg_exp)
+        np.multiply(self._n_g_lin, self._n_scale_lin, out=self._n_tg_lin)
+        if self.prior:  # torch's addcmul: it may fuse the multiply-add
             self.theta_g.addcmul_(self.theta, self.prior_grad)
         return self.theta_g
 
@@ -202,7 +201,11 @@ class Adam:
     The same update as ``torch.optim.Adam`` with its defaults (betas 0.9 and
     0.999, eps 1e-8 added outside the square root, no weight decay), without
     its per-step bookkeeping, which costs more than the update for a few
-    hundred parameters. ``tests/test_msnn_training.py`` checks the two agree.
+    hundred parameters. ``tests/test_msnn_models.py`` checks the two agree.
+    The steps that are one correctly rounded operation per element (a product, a
+    quotient, a sum) go through numpy views, cheaper to call; the square root and
+    the fused steps (``lerp``, ``addcmul``, ``addcdiv``) stay torch's, whose results
+    numpy's do not always match to the bit.
     """
 
     def __init__(
@@ -218,6 +221,7 @@ class Adam:
         self.m = torch.zeros_like(theta)
         self.v = torch.zeros_like(theta)
         self.denom = torch.empty_like(theta)
+        self._n_v, self._n_denom = self.v.numpy(), self.denom.numpy()
         self.t = 0
 
     def step(self, grad) -> None:
@@ -225,13 +229,14 @@ class Adam:
         torch = self._torch
         self.t += 1
         self.m.lerp_(grad, 1.0 - self.b1)
-        self.v.mul_(self.b2).addcmul_(grad, grad, value=1.0 - self.b2)
+        np.multiply(self._n_v, self.b2, out=self._n_v)
+        self.v.addcmul_(grad, grad, value=1.0 - self.b2)
         bias1 = 1.0 - self.b1**self.t
         bias2 = 1.0 - self.b2**self.t
-        denom = self.denom
-        torch.sqrt(self.v, out=denom)
-        denom.div_(math.sqrt(bias2)).add_(self.eps)
-        self.theta.addcdiv_(self.m, denom, value=-self.lr / bias1)
+        torch.sqrt(self.v, out=self.denom)
+        np.divide(self._n_denom, math.sqrt(bias2), out=self._n_denom)
+        np.add(self._n_denom, self.eps, out=self._n_denom)
+        self.theta.addcdiv_(self.m, self.denom, value=-self.lr / bias1)
 
 
 def _check_int(value: Any, low: int, high: int, what: str) -> int:
