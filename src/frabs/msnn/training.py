@@ -7,7 +7,7 @@ All input windows and their features are built once as tensors; every epoch
 shuffles them with a seeded ``torch.Generator`` and walks through contiguous
 mini-batches, without a DataLoader. The forward and backward passes are the
 graph-free ones of :mod:`frabs.msnn.torch_models`; the optimiser is
-``torch.optim.Adam`` on one flat tensor of raw parameters
+:class:`Adam` (``torch.optim.Adam``'s update) on one flat tensor of raw parameters
 (:mod:`frabs.msnn.specs` explains the parameterisation).
 
 Determinism: the same data, options and seed give bit-identical weights
@@ -203,9 +203,10 @@ class Adam:
     its per-step bookkeeping, which costs more than the update for a few
     hundred parameters. ``tests/test_msnn_models.py`` checks the two agree.
     The steps that are one correctly rounded operation per element (a product, a
-    quotient, a sum) go through numpy views, cheaper to call; the square root and
-    the fused steps (``lerp``, ``addcmul``, ``addcdiv``) stay torch's, whose results
-    numpy's do not always match to the bit.
+    quotient, a sum) go through numpy views, cheaper to call, with the same bits; the
+    square root (torch's and numpy's differ in the last bit for some inputs) and the
+    fused steps (``lerp``, ``addcmul``, ``addcdiv``, which may use a fused
+    multiply-add) stay torch's.
     """
 
     def __init__(
