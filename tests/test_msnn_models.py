@@ -118,13 +118,18 @@ def test_torch_forward_matches_numpy_reference(arch, dtype, tol):
     np.testing.assert_allclose(got, ref, rtol=0, atol=tol)
 
 
-@pytest.mark.parametrize("arch", ARCHITECTURES)
-def test_hand_written_gradients_match_autograd(arch):
+def random_flat_params(arch: str, seed: int, prior: float = 0.0):
+    """(config, specs, FlatParams of perturbed initial raw parameters, the generator)."""
     cfg = make_config(arch)
     specs = param_specs(arch, cfg.hyper, nominal=cfg.nominal, road_mu=0.3)
-    rng = np.random.default_rng(2)
+    rng = np.random.default_rng(seed)
     theta0 = {s.name: initial_theta(s, rng) + 0.3 * rng.normal(size=s.shape) for s in specs}
-    params = FlatParams(specs, theta0, torch, JOINT[arch])
+    return cfg, specs, FlatParams(specs, theta0, torch, JOINT[arch], prior=prior), rng
+
+
+@pytest.mark.parametrize("arch", ARCHITECTURES)
+def test_hand_written_gradients_match_autograd(arch):
+    cfg, specs, params, rng = random_flat_params(arch, seed=2)
     impl = make_arch(cfg)
     win = random_windows(S=48, seed=5)
     X = to_tensors(impl.features(win))
@@ -176,6 +181,44 @@ def test_adam_matches_torch_optim_adam():
         ref.grad = grad.clone()
         opt.step()
     np.testing.assert_allclose(mine.numpy(), ref.detach().numpy(), rtol=0, atol=1e-14)
+
+
+def test_adam_gives_the_bits_of_its_torch_formulation():
+    """Adam's exact steps run through numpy views: the same bits as torch's operations."""
+    rng = np.random.default_rng(3)
+    start = torch.as_tensor(rng.normal(size=257))
+    ours = Adam(start.clone(), lr=5e-3)
+    theta, m, v = (
+        start.clone(),
+        torch.zeros(257, dtype=torch.float64),
+        torch.zeros(257, dtype=torch.float64),
+    )
+    for t in range(1, 41):
+        grad = torch.as_tensor(rng.normal(size=257) * 10.0 ** rng.uniform(-8, 3, size=257))
+        ours.step(grad)
+        m.lerp_(grad, 1.0 - 0.9)
+        v.mul_(0.999).addcmul_(grad, grad, value=1.0 - 0.999)
+        denom = (v.sqrt() / math.sqrt(1.0 - 0.999**t)).add_(1e-8)
+        theta.addcdiv_(m, denom, value=-5e-3 / (1.0 - 0.9**t))
+    assert torch.equal(ours.theta, theta)
+
+
+@pytest.mark.parametrize("arch", ARCHITECTURES)
+def test_flat_parameters_give_the_bits_of_torch_operations(arch):
+    """The weights' refresh and the raw gradient (numpy views) against torch's operations."""
+    _, specs, params, rng = random_flat_params(arch, seed=4, prior=1e-3)
+    params.g.copy_(torch.as_tensor(rng.normal(size=params.g.shape[0])))
+    weights = params.export()
+    raw_grad = params.theta_grad()
+    for s in specs:
+        a, b = params.slices[s.name]
+        raw, base = params.theta[a:b], torch.as_tensor(s.base.ravel(), dtype=torch.float64)
+        w = torch.exp(raw) * base if s.kind == "exp" else raw * base
+        assert torch.equal(torch.as_tensor(weights[s.name].ravel()), w), s.name
+        expected = params.g[a:b] * (w if s.kind == "exp" else base)
+        if s.physical and s.kind == "exp":
+            expected.addcmul_(raw, torch.full_like(raw, 2e-3))
+        assert torch.equal(raw_grad[a:b], expected), s.name
 
 
 @pytest.mark.parametrize("seed", range(5))
