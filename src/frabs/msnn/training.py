@@ -7,7 +7,7 @@ All input windows and their features are built once as tensors; every epoch
 shuffles them with a seeded ``torch.Generator`` and walks through contiguous
 mini-batches, without a DataLoader. The forward and backward passes are the
 graph-free ones of :mod:`frabs.msnn.torch_models`; the optimiser is
-``torch.optim.Adam`` on one flat tensor of raw parameters
+:class:`Adam` (``torch.optim.Adam``'s update) on one flat tensor of raw parameters
 (:mod:`frabs.msnn.specs` explains the parameterisation).
 
 Determinism: the same data, options and seed give bit-identical weights
@@ -119,27 +119,28 @@ class FlatParams:
         self.theta = torch.tensor(
             np.concatenate([theta0[s.name].ravel() for s in ordered]), dtype=dt
         )
-        base = np.concatenate([s.base.ravel() for s in ordered])
-        self.base_exp = torch.tensor(base[:e], dtype=dt)
-        self.scale_lin = torch.tensor(base[e:], dtype=dt)
+        base = np.concatenate([s.base.ravel() for s in ordered]).astype(np.float64)
         # the prior acts on ln(p / p_nominal), the raw parameter of exp-kind physical values
         mask = np.concatenate(
             [np.full(s.size, 1.0 if s.physical and s.kind == "exp" else 0.0) for s in ordered]
         )
         self.prior = float(prior)
         self.prior_grad = torch.tensor(2.0 * self.prior * mask, dtype=dt)
-        self.prior_mask = torch.tensor(mask, dtype=dt)
         self.w = torch.empty_like(self.theta)
         self.g = torch.zeros_like(self.theta)
         self.theta_g = torch.zeros_like(self.theta)
-        # fixed views used at every step
-        self._theta_exp, self._theta_lin = self.theta[:e], self.theta[e:]
-        self._w_exp, self._w_lin = self.w[:e], self.w[e:]
-        self._g_exp, self._g_lin = self.g[:e], self.g[e:]
-        self._tg_exp, self._tg_lin = self.theta_g[:e], self.theta_g[e:]
+        # fixed views used at every step; the products, exact in IEEE arithmetic whoever
+        # computes them, go through numpy, whose call costs a third of torch's
+        self._theta_exp = self.theta[:e]
+        self._w_exp = self.w[:e]
+        self._n_theta_lin = self.theta.numpy()[e:]
+        self._n_w_exp, self._n_w_lin = self.w.numpy()[:e], self.w.numpy()[e:]
+        self._n_g_exp, self._n_g_lin = self.g.numpy()[:e], self.g.numpy()[e:]
+        self._n_tg_exp, self._n_tg_lin = self.theta_g.numpy()[:e], self.theta_g.numpy()[e:]
+        self._n_base_exp, self._n_scale_lin = base[:e], base[e:]
         self.scalar_names = [s.name for s in exp_s + lin_s]
         self._w_scalars = self.w[s0:s1]
-        self._g_scalars = self.g[s0:s1]
+        self._g_scalars = self.g[s0:s1].numpy()  # written from Python floats, no tensor
         self.w_views: dict[str, Any] = {}
         self.g_views: dict[str, Any] = {}
         for spec in exp_a + lin_a:
@@ -154,32 +155,33 @@ class FlatParams:
             shape = (2, -1) if same else (self.specs[first].shape[0] + 1, -1)
             self.w_views[name] = self.w[a:b].view(shape)
             self.g_views[name] = self.g[a:b].view(shape)
+        self._fast: dict[str, Any] = dict(self.w_views)
         self.refresh()
 
     def refresh(self) -> None:
         """Recompute the weights from the raw parameters (in place)."""
-        torch = self._torch
-        torch.exp(self._theta_exp, out=self._w_exp)
-        self._w_exp.mul_(self.base_exp)
-        torch.mul(self._theta_lin, self.scale_lin, out=self._w_lin)
+        self._torch.exp(self._theta_exp, out=self._w_exp)  # torch's exp: not numpy's bits
+        np.multiply(self._n_w_exp, self._n_base_exp, out=self._n_w_exp)
+        np.multiply(self._n_theta_lin, self._n_scale_lin, out=self._n_w_lin)
 
     def fast_weights(self) -> dict[str, Any]:
-        """Named weights: tensor views, and Python floats for the scalars."""
-        weights = dict(self.w_views)
+        """Named weights: tensor views, and Python floats for the scalars.
+
+        The same dictionary every call, its scalars updated: valid until the next call.
+        """
+        weights = self._fast
         weights.update(zip(self.scalar_names, self._w_scalars.tolist(), strict=True))
         return weights
 
     def set_scalar_grads(self, grads: dict[str, float]) -> None:
         """Store the scalar gradients returned by an architecture's ``backward``."""
-        values = [grads[name] for name in self.scalar_names]
-        self._g_scalars.copy_(self._torch.tensor(values, dtype=self.g.dtype))
+        self._g_scalars[:] = [grads[name] for name in self.scalar_names]
 
     def theta_grad(self):
         """Gradient with respect to the raw parameters, with the physical prior's term."""
-        torch = self._torch
-        torch.mul(self._g_exp, self._w_exp, out=self._tg_exp)
-        torch.mul(self._g_lin, self.scale_lin, out=self._tg_lin)
-        if self.prior:
+        np.multiply(self._n_g_exp, self._n_w_exp, out=self._n_tg_exp)
+        np.multiply(self._n_g_lin, self._n_scale_lin, out=self._n_tg_lin)
+        if self.prior:  # torch's addcmul: it may fuse the multiply-add
             self.theta_g.addcmul_(self.theta, self.prior_grad)
         return self.theta_g
 
@@ -199,7 +201,12 @@ class Adam:
     The same update as ``torch.optim.Adam`` with its defaults (betas 0.9 and
     0.999, eps 1e-8 added outside the square root, no weight decay), without
     its per-step bookkeeping, which costs more than the update for a few
-    hundred parameters. ``tests/test_msnn_training.py`` checks the two agree.
+    hundred parameters. ``tests/test_msnn_models.py`` checks the two agree.
+    The steps that are one correctly rounded operation per element (a product, a
+    quotient, a sum) go through numpy views, cheaper to call, with the same bits; the
+    square root (torch's and numpy's differ in the last bit for some inputs) and the
+    fused steps (``lerp``, ``addcmul``, ``addcdiv``, which may use a fused
+    multiply-add) stay torch's.
     """
 
     def __init__(
@@ -207,23 +214,30 @@ class Adam:
     ):
         import torch
 
+        self._torch = torch
         self.theta = theta
         self.lr = lr
         self.b1, self.b2 = betas
         self.eps = eps
         self.m = torch.zeros_like(theta)
         self.v = torch.zeros_like(theta)
+        self.denom = torch.empty_like(theta)
+        self._n_v, self._n_denom = self.v.numpy(), self.denom.numpy()
         self.t = 0
 
     def step(self, grad) -> None:
         """One update of ``theta`` in place."""
+        torch = self._torch
         self.t += 1
         self.m.lerp_(grad, 1.0 - self.b1)
-        self.v.mul_(self.b2).addcmul_(grad, grad, value=1.0 - self.b2)
+        np.multiply(self._n_v, self.b2, out=self._n_v)
+        self.v.addcmul_(grad, grad, value=1.0 - self.b2)
         bias1 = 1.0 - self.b1**self.t
         bias2 = 1.0 - self.b2**self.t
-        denom = (self.v.sqrt() / math.sqrt(bias2)).add_(self.eps)
-        self.theta.addcdiv_(self.m, denom, value=-self.lr / bias1)
+        torch.sqrt(self.v, out=self.denom)
+        np.divide(self._n_denom, math.sqrt(bias2), out=self._n_denom)
+        np.add(self._n_denom, self.eps, out=self._n_denom)
+        self.theta.addcdiv_(self.m, self.denom, value=-self.lr / bias1)
 
 
 def _check_int(value: Any, low: int, high: int, what: str) -> int:
@@ -562,8 +576,13 @@ class _Loop:
         self.keys = list(self.X)
         self.shuffled = {k: torch.empty_like(v) for k, v in self.X.items()}
         self.y_shuffled = torch.empty_like(self.y)
-        self.batches = [torch.split(self.shuffled[k], opts.batch_size) for k in self.keys]
-        self.y_batches = torch.split(self.y_shuffled, opts.batch_size)
+        # every mini-batch's views of the shuffled buffers, built once
+        splits = [torch.split(self.shuffled[k], opts.batch_size) for k in self.keys]
+        y_batches = torch.split(self.y_shuffled, opts.batch_size)
+        self.batches = [
+            (yb, dict(zip(self.keys, parts, strict=True)))
+            for yb, *parts in zip(y_batches, *splits, strict=True)
+        ]
         self.optimizer = Adam(params.theta, opts.lr)
 
     def run(self, generator, bar) -> _Fit:
@@ -613,22 +632,21 @@ class _Loop:
         for name, v in self.X.items():  # preallocated buffers: no page faults per epoch
             torch.index_select(v, 0, perm, out=self.shuffled[name])
         torch.index_select(self.y, 0, perm, out=self.y_shuffled)
-        sse = torch.zeros((), dtype=torch.float64)
-        for yb, *parts in zip(self.y_batches, *self.batches, strict=True):
-            batch = dict(zip(self.keys, parts, strict=True))
+        sse = 0.0  # float64 sums in the batches' order, as a tensor would add them
+        for yb, batch in self.batches:
             params.refresh()
             w = params.fast_weights()
             out, cache = impl.forward(w, batch)
             err = out - yb
-            batch_sse = torch.dot(err, err)
+            batch_sse = float(torch.dot(err, err))
             sse += batch_sse
             if rmse_loss:  # d sqrt(mean e^2) / d out = e / (S_b rmse_b)
-                factor = 1.0 / math.sqrt(max(float(batch_sse) * yb.shape[0], 1e-300))
+                factor = 1.0 / math.sqrt(max(batch_sse * yb.shape[0], 1e-300))
             else:  # d mean e^2 / d out = 2 e / S_b
                 factor = 2.0 / yb.shape[0]
             params.set_scalar_grads(impl.backward(w, batch, cache, err * factor, params.g_views))
             self.optimizer.step(params.theta_grad())
-        return float(sse) / S
+        return sse / S
 
 
 def _result(arch, opts: TrainOptions, base_cfg, fit: _Fit, logs, train_win, val_win):
