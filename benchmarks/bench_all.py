@@ -3,7 +3,7 @@
 Run::
 
     python benchmarks/bench_all.py --baseline COMMIT [--repeat 3] [--nets DIR]
-        [--campaign-stops 100] [--quick] [--full] [--keep DIR]
+        [--campaign-stops 100] [--quick] [--full] [--edit-rule] [--only WORDS] [--keep DIR]
 
 The baseline is checked out into a temporary git worktree with its own virtual
 environment (the system site-packages, and that worktree installed editable, with no
@@ -224,6 +224,9 @@ def measure(trees: list[Tree], args: argparse.Namespace) -> dict[str, dict[str, 
     """Best of ``--repeat`` of every figure for every tree; the trees alternate within a
     repetition so that a change of the machine's load falls on both."""
     table = figures(args)
+    if args.only:
+        words = [w.strip() for w in args.only.split(",") if w.strip()]
+        table = {name: v for name, v in table.items() if any(w in name for w in words)}
     best: dict[str, dict[str, float]] = {name: {} for name in table}
     for repetition in range(args.repeat):
         for name, (_, higher, fn) in table.items():
@@ -247,6 +250,9 @@ def main() -> None:
     parser.add_argument("--full", action="store_true", help="also the full frabs reproduce")
     parser.add_argument(
         "--edit-rule", action="store_true", help="also simulate after an edit of one rule"
+    )
+    parser.add_argument(
+        "--only", help="comma-separated words: measure only the figures whose name has one"
     )
     parser.add_argument("--keep", type=Path, help="keep the baseline tree and outputs here")
     parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
