@@ -121,3 +121,21 @@ def test_coefficient_set_is_checked():
     with pytest.raises(FrabsError, match="missing tire coefficient 'PCX1'"):
         coefficient_array(partial)
     assert np.array_equal(coefficient_array(C), coefficient_array())
+
+
+def test_braking_peak_search_matches_the_whole_grid():
+    """The coarse-then-fine peak search gives the whole grid's peak, bit for bit, for every
+    shipped tire over the sampler's frictions and at light and heavy loads."""
+    from frabs.vehicle.tire import PEAK_POINTS
+    from frabs.vehicle.tire_sets import load_tire, tire_names
+
+    for name in tire_names():
+        tire = Tire(load_tire(name))
+        for fz in (None, 0.5 * tire.nominal_load, 1.8 * tire.nominal_load):
+            for mu in np.round(np.linspace(0.05, 1.2, 24), 6):
+                slip, friction = tire.longitudinal_curve(mu, fz, points=PEAK_POINTS)
+                k = int(np.argmax(friction))
+                got = tire.braking_characteristics(mu, fz)
+                assert got["mu_peak"] == friction[k], (name, fz, mu)
+                assert got["slip_peak"] == slip[k], (name, fz, mu)
+                assert got["mu_slide"] == friction[-1], (name, fz, mu)

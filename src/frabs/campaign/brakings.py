@@ -35,7 +35,6 @@ from collections.abc import Callable, Sequence
 from functools import lru_cache
 
 import numpy as np
-import pandas as pd
 
 from frabs.abs.slip import LOCKED_SLIP
 from frabs.sim.simulator import LOCK_SPEED
@@ -80,12 +79,17 @@ def mu_peak_of(plant) -> Callable[[np.ndarray], np.ndarray]:
     return lambda mu: np.interp(mu, grid, peaks)
 
 
+def _column(tel, name: str) -> np.ndarray:
+    """A column of a log (a frame or a mapping of arrays) as an array."""
+    return np.asarray(tel[name])
+
+
 def _class(names: Sequence[str], index: float) -> str | None:
     return names[int(index)] if index >= 0 else None
 
 
 def braking_starts(
-    tel: pd.DataFrame,
+    tel,
     events: Sequence,
     row_names: Sequence[str],
     row_mus: Sequence[float],
@@ -98,7 +102,9 @@ def braking_starts(
     ----------
     tel
         The run's log (columns ``time``, ``abs_beta``, ``mu``, ``x``, ``vx``,
-        ``ABS_FRONT_ON_OFF``, ``ABS_REAR_ON_OFF``, ``slip_fl`` ... ``slip_rr``).
+        ``ABS_FRONT_ON_OFF``, ``ABS_REAR_ON_OFF``, ``slip_fl`` ... ``slip_rr``): its
+        telemetry frame, or a mapping of its columns to arrays
+        (:attr:`frabs.sim.simulator.SimResult.columns`).
     events
         Its braking events.
     row_names, row_mus
@@ -109,10 +115,10 @@ def braking_starts(
         Braking slip at the tire's peak as a function of the friction scale
         (:func:`slip_peak_of`).
     """
-    time = tel["time"].to_numpy()
-    beta = tel["abs_beta"].to_numpy()
-    right_all = nearest_rows(tel["mu"].to_numpy(), row_mus)
-    engaged_all = (tel["ABS_FRONT_ON_OFF"].to_numpy() > 0) | (tel["ABS_REAR_ON_OFF"].to_numpy() > 0)
+    time = _column(tel, "time")
+    beta = _column(tel, "abs_beta")
+    right_all = nearest_rows(_column(tel, "mu"), row_mus)
+    engaged_all = (_column(tel, "ABS_FRONT_ON_OFF") > 0) | (_column(tel, "ABS_REAR_ON_OFF") > 0)
     out = []
     for number, event in enumerate(events, start=1):
         end = event.start_s + event.duration_s + 1e-9
@@ -152,9 +158,9 @@ def braking_starts(
 
 def _departure(tel, inside, t0, beta, row_names, scenario, slip_peak) -> dict:
     """The first lock of a braking and the row in force when that wheel left stable slip."""
-    time = tel["time"].to_numpy()
-    fast = tel["vx"].to_numpy()[inside] > LOCK_SPEED
-    slips = np.stack([-tel[f"slip_{w}"].to_numpy()[inside] for w in WHEELS])
+    time = _column(tel, "time")
+    fast = _column(tel, "vx")[inside] > LOCK_SPEED
+    slips = np.stack([-_column(tel, f"slip_{w}")[inside] for w in WHEELS])
     locked = (slips > LOCKED_SLIP) & fast[None]
     if not locked.any():
         return {}
@@ -162,7 +168,7 @@ def _departure(tel, inside, t0, beta, row_names, scenario, slip_peak) -> dict:
     first = np.where(locked.any(axis=1), first, np.iinfo(np.int64).max)
     wheel = int(np.argmin(first))
     at = int(first[wheel])
-    x = tel["x"].to_numpy()[inside[: at + 1]]
+    x = _column(tel, "x")[inside[: at + 1]]
     side = scenario.friction_left if wheel % 2 == 0 else scenario.friction_right
     mu = np.interp(x, scenario.friction_x, side)
     stable = np.flatnonzero(slips[wheel, : at + 1] <= slip_peak(mu))

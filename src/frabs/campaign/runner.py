@@ -157,20 +157,25 @@ def _switches(beta: np.ndarray) -> int:
     return int(np.count_nonzero(np.diff(valid))) if valid.size > 1 else 0
 
 
-def run_one(item: dict[str, Any], scenario, mode: str, controller, car=None) -> dict[str, Any]:
+def run_one(
+    item: dict[str, Any], scenario, mode: str, controller, car=None, plant=None
+) -> dict[str, Any]:
     """Simulate one sampled scenario under one ABS mode on the plant of ``car`` (a
-    :class:`frabs.vehicle.car.Car`, default today's) and the item's draw; returns its row."""
+    :class:`frabs.vehicle.car.Car`, default today's) and the item's draw; returns its row.
+
+    ``plant``: that plant, if the caller built it already (:func:`stop_plant`).
+    """
     from frabs.campaign.brakings import braking_starts, first_braking_columns, slip_peak_of
     from frabs.sim.simulator import simulate
     from frabs.vehicle.params import G
 
     draw = item.get("plant") or nominal_draw()
-    plant = build_plant(draw, car)
+    plant = plant if plant is not None else stop_plant(item, car)
     start = time.perf_counter()
     result = simulate(scenario, plant, controller=controller, seed=int(item["seed"]))
     wall = time.perf_counter() - start
     events = result.events
-    tel = result.telemetry
+    tel = result.columns  # the log's columns: a row needs a few, not the frame
     row: dict[str, Any] = {
         "scenario_id": item["id"],
         "index": int(item["index"]),
@@ -187,9 +192,9 @@ def run_one(item: dict[str, Any], scenario, mode: str, controller, car=None) -> 
         "max_slip": float(result.max_slip),
         "wheel_lock": bool(result.wheel_lock),
         "longest_lock_s": float(result.longest_lock_s),
-        "switches": _switches(tel["abs_beta"].to_numpy()),
-        "max_lateral_m": float(np.abs(tel["y"].to_numpy()).max()) if len(tel) else 0.0,
-        "max_yaw_rate": float(np.abs(tel["yaw_rate"].to_numpy()).max()) if len(tel) else 0.0,
+        "switches": _switches(tel["abs_beta"]),
+        "max_lateral_m": float(np.abs(tel["y"]).max()) if result.samples else 0.0,
+        "max_yaw_rate": float(np.abs(tel["yaw_rate"]).max()) if result.samples else 0.0,
         "sim_s": float(result.duration_s),
         "wall_s": wall,
         **draw,
@@ -246,10 +251,20 @@ def run_task(
     missing = [m for m in modes if m not in controllers]
     if missing:
         raise FrabsError(f"no controller for ABS mode '{missing[0]}'")
+    plant = stop_plant(item, car)  # one plant for all the modes (the loop never writes it)
+
+    def one(mode: str) -> dict[str, Any]:
+        return run_one(item, scenario, mode, controllers[mode], car, plant)
+
     if threads <= 1 or len(modes) == 1:
-        return [run_one(item, scenario, m, controllers[m], car) for m in modes]
+        return [one(m) for m in modes]
     with ThreadPoolExecutor(max_workers=min(threads, len(modes))) as pool:
-        return list(pool.map(lambda m: run_one(item, scenario, m, controllers[m], car), modes))
+        return list(pool.map(one, modes))
+
+
+def stop_plant(item: dict[str, Any], car=None):
+    """The plant a sampled stop runs on: ``car`` (default today's) with the item's draw."""
+    return build_plant(item.get("plant") or nominal_draw(), car)
 
 
 def warm_up() -> None:

@@ -10,6 +10,7 @@ the controller carries its own knowledge of the car
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
@@ -50,6 +51,8 @@ DEFAULT_DT = 1e-3
 LOCK_SPEED = 15.0 / 3.6
 #: A braking event ends (the car is at standstill) below this speed [m/s].
 STANDSTILL_SPEED = 0.01
+#: Columns of the telemetry frame that hold integers (flags, indices).
+INTEGER_COLUMNS = ("ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "abs_beta", "selected")
 
 
 @dataclass(frozen=True)
@@ -80,10 +83,16 @@ class BrakingEvent:
 
 @dataclass
 class SimResult:
-    """What a run produced: telemetry, braking events and summary figures."""
+    """What a run produced: telemetry, braking events and summary figures.
+
+    ``log`` is the loop's raw log (a row per sample, :data:`frabs.sim.loop.LOG_COLUMNS`);
+    :attr:`telemetry` is that log as a frame, built when first read, and :attr:`columns`
+    its columns as arrays, for callers that need a few columns and not the frame (a
+    campaign's row).
+    """
 
     scenario: Scenario
-    telemetry: pd.DataFrame
+    log: np.ndarray = field(repr=False)
     events: list[BrakingEvent]
     max_slip: float  # [-] largest braking slip (-kappa, any wheel) above 15 km/h
     wheel_lock: bool  # any braking slip passed 0.95 above 15 km/h
@@ -101,10 +110,24 @@ class SimResult:
             raise FrabsError("this run did not record its controller hook (record_hook=True)")
         return pd.DataFrame(self.hook_record, columns=hook_columns())
 
+    @functools.cached_property
+    def telemetry(self) -> pd.DataFrame:
+        """The log as a frame, in telemetry names (``frabs.telemetry``), flags as integers."""
+        frame = pd.DataFrame(self.log, columns=list(_loop.LOG_COLUMNS))
+        for flag in INTEGER_COLUMNS:
+            frame[flag] = frame[flag].astype(np.int64)
+        return frame
+
+    @functools.cached_property
+    def columns(self) -> dict[str, np.ndarray]:
+        """Each column of the log as an array (views of :attr:`log`; the flags' integer
+        values as floats)."""
+        return {name: self.log[:, j] for j, name in enumerate(_loop.LOG_COLUMNS)}
+
     @property
     def samples(self) -> int:
         """Telemetry rows."""
-        return len(self.telemetry)
+        return self.log.shape[0]
 
     @property
     def braking_distance_m(self) -> float | None:
@@ -296,9 +319,6 @@ class LoopArrays:
         x, events, summary = self.x.copy(), self.out.events, self.out.summary
         if not np.all(np.isfinite(x)):
             raise FrabsError(f"simulation of '{scenario.name}' diverged (non-finite state)")
-        frame = pd.DataFrame(self.out.log[:rows], columns=list(_loop.LOG_COLUMNS))
-        for flag in ("ABS_FRONT_ON_OFF", "ABS_REAR_ON_OFF", "abs_beta", "selected"):
-            frame[flag] = frame[flag].astype(np.int64)
         found = [
             BrakingEvent(
                 start_s=float(e[EventField.START_T]),
@@ -315,7 +335,7 @@ class LoopArrays:
         steps = int(summary[SummaryField.STEPS])
         return SimResult(
             scenario=scenario,
-            telemetry=frame,
+            log=self.out.log[:rows],
             events=found,
             max_slip=float(summary[SummaryField.MAX_SLIP]),
             wheel_lock=bool(summary[SummaryField.LOCKED] > 0),

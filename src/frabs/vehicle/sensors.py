@@ -44,7 +44,7 @@ def uniform(state):
     return ((_next_u64(state) >> np.uint64(11)) + 0.5) * _TO_UNIT
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # nine a step in the loop: no call for each
 def normal(state):
     """A standard normal deviate."""
     if state[1] != 0:

@@ -532,6 +532,12 @@ def _forces_vec(kappa, tan_alpha, gamma, fz, mu, c, mirror):
     return fx, fy
 
 
+#: Slips on the grid (0 to 1) on which :meth:`Tire.braking_characteristics` finds the peak.
+PEAK_POINTS = 20001
+#: Every how many grid points the peak is looked for first (PEAK_POINTS - 1 divides by it).
+PEAK_STRIDE = 50
+
+
 class Tire:
     """The Magic Formula tire as a small Python object over the compiled kernel.
 
@@ -575,15 +581,37 @@ class Tire:
         """
         fz = self.nominal_load if fz is None else float(fz)
         slip = np.linspace(0.0, 1.0, points)
-        fx, _ = self.forces(-slip, 0.0, fz, mu)
-        return slip, np.abs(fx) / fz
+        return slip, self._braking_friction(slip, fz, mu)
 
     def braking_characteristics(self, mu=1.0, fz=None) -> dict[str, float]:
-        """``mu_peak``, ``slip_peak`` and ``mu_slide`` (locked wheel) of the braking side."""
-        slip, friction = self.longitudinal_curve(mu, fz, points=20001)
+        """``mu_peak``, ``slip_peak`` and ``mu_slide`` (locked wheel) of the braking side.
+
+        The peak is the largest friction on a grid of :data:`PEAK_POINTS` slips in [0, 1]
+        (the first, if several are equal). The curve is evaluated on every
+        :data:`PEAK_STRIDE`-th point of the grid first; where those samples rise to one
+        peak and fall after it, only the grid points between that peak's two neighbours
+        are evaluated next (the same points, so the same values, as the whole grid: the
+        peak of a curve with one peak lies between them); otherwise the whole grid.
+        """
+        fz = self.nominal_load if fz is None else float(fz)
+        slip = np.linspace(0.0, 1.0, PEAK_POINTS)
+        coarse = self._braking_friction(slip[::PEAK_STRIDE], fz, mu)
+        j = int(np.argmax(coarse))
+        rises = np.diff(coarse)
+        if np.all(rises[:j] >= 0.0) and np.all(rises[j:] <= 0.0):
+            lo = max(j - 1, 0) * PEAK_STRIDE
+            hi = min(j + 1, coarse.size - 1) * PEAK_STRIDE
+        else:
+            lo, hi = 0, PEAK_POINTS - 1
+        friction = self._braking_friction(slip[lo : hi + 1], fz, mu)
         k = int(np.argmax(friction))
         return {
             "mu_peak": float(friction[k]),
-            "slip_peak": float(slip[k]),
-            "mu_slide": float(friction[-1]),
+            "slip_peak": float(slip[lo + k]),
+            "mu_slide": float(coarse[-1]),  # the grid's last point: slip 1
         }
+
+    def _braking_friction(self, slip: np.ndarray, fz: float, mu: float) -> np.ndarray:
+        """|F_x| / F_z at braking slips ``slip`` (magnitudes) and load ``fz`` [N]."""
+        fx, _ = self.forces(-slip, 0.0, fz, mu)
+        return np.abs(fx) / fz
