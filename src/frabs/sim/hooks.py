@@ -88,7 +88,7 @@ class Controller:
         return Hook(self.kind, self.params, self.state.copy())
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # once a step in the loop
 def controller_step(hook, meas, true_mu, requested, command, flags):
     """Fill ``command`` (brake torque per wheel [N m], >= 0) and ``flags``."""
     kind, params, state = hook.kind, hook.params, hook.state

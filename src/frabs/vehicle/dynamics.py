@@ -249,7 +249,7 @@ def _relax(y, rate, forcing, h):
     return y * decay + forcing * (1.0 - decay) / rate
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # once a step in the loop: no call
 def step(x, u, vp, tp, mu, slope, h, w):
     """Advance the state ``x`` in place by one fixed step ``h`` [s].
 

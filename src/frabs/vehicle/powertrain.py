@@ -7,7 +7,7 @@ import numba as nb
 from frabs.vehicle.params import VP
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def motor_torque_limit(vp, omega_m):
     """Largest motor torque [N m] at motor speed ``omega_m`` [rad/s].
 

@@ -38,7 +38,7 @@ def _next_u64(state):
     return z ^ (z >> np.uint64(31))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def uniform(state):
     """A uniform deviate in (0, 1)."""
     return ((_next_u64(state) >> np.uint64(11)) + 0.5) * _TO_UNIT

@@ -261,7 +261,7 @@ def _kya(fz, fz0, gy, c):
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def slip_stiffness(fz, c):
     """Longitudinal slip stiffness K_xkappa [N] (eq. 4.E15) and cornering stiffness
     K_yalpha [N/rad] at zero camber (eq. 4.E25), at vertical load ``fz`` [N]."""
@@ -295,7 +295,7 @@ def peak_forces(fz, mu, c):
     return abs(dx), abs(dy)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")  # four a step
 def relaxation_lengths(fz, kxk, kya, gamma, c, cx_car, cy_car):
     """Relaxation lengths sigma_kappa, sigma_alpha [m] at load ``fz`` [N].
 
