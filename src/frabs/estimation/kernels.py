@@ -263,9 +263,12 @@ def estimator_step(ep, es, brake_pedal, motor_torque, speed, slope, acc):
         head = int(es[ES.HEAD])
         pb_at = int(ep[EP.ES_PB])
         te_at = int(ep[EP.ES_TE])
+        work_at = int(ep[EP.ES_WORK])
         for i in range(q):
             net = int(ep[EP.MODELS + i * MODEL_FIELDS + ModelField.NET])
-            es[pred_at + i] = net_predict(ep, net, es, pb_at, te_at, ring, head, speed, slope)
+            es[pred_at + i] = net_predict(
+                ep, net, es, pb_at, te_at, ring, head, work_at, speed, slope
+            )
     else:
         es[ES.GAP] += 1.0
         if es[ES.FILLED] > 0.0 and es[ES.GAP] < ep[EP.REFILL_GAP]:

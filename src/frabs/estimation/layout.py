@@ -20,7 +20,7 @@ simulator's) with no Python object and no allocation:
     ``ES.LIKELIHOOD`` (so ``es[ES.LIKELIHOOD + i]`` for any ``Q``), then
     variable-size blocks whose offsets are stored in ``ep``
     (``EP.ES_PRED`` ...): the ``Q`` predictions, evidences and saliences, the
-    two input ring buffers and the evidence history.
+    two input ring buffers, the nets' scratch and the evidence history (last).
 
 All indices are stored as floats and read with ``int()``. Each layout is declared with
 :func:`frabs.layout.layout` (offsets counted, ``N`` the length). This module only
@@ -59,7 +59,8 @@ FLAG_ACC = 2  # the measured acceleration was NaN or infinite
 
 #: Version of this layout; stored in ``ep[EP.VERSION]`` and checked by the packer's users.
 #: 2: ``NF.K_V`` (``msnn-authors``) lengthens the net header by one.
-LAYOUT_VERSION = 2
+#: 3: ``EP.ES_WORK``, the nets' scratch in ``es``, lengthens the header by one.
+LAYOUT_VERSION = 3
 
 
 EP = layout(
@@ -83,6 +84,7 @@ EP = layout(
         ("ES_PB", 1, "es offset of the brake-pedal ring buffer (RING values)"),
         ("ES_TE", 1, "es offset of the motor-torque ring buffer (RING values)"),
         ("ES_HISTORY", 1, "es offset of the evidence history (WINDOW rows of Q values)"),
+        ("ES_WORK", 1, "es offset of the nets' scratch (2 RING values: the scaled windows)"),
         ("MODELS", 0, "first model row (model i at MODELS + i * MODEL_FIELDS); the header size"),
     ],
     doc="Header of the parameter array ``ep``.",

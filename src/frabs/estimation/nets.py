@@ -25,6 +25,10 @@ PyTorch forward pass) and match it to better than 1e-9 m/s^2 (tested to
 
 Ring buffers: ``es[at + j]``, ``j = 0 .. ring-1``; the window of a net with
 ``n`` taps, oldest first, is ``j = start, start + 1, ...`` modulo ``ring``.
+:func:`net_predict` first writes the windows divided by the net's input scales into
+scratch of ``es`` (``work_at``), so that the neuron loops read each quotient instead of
+dividing again: the same numbers, bit for bit. Every kernel is inlined into its caller
+(numba's ``inline="always"``, which the C translator turns into always-inline functions).
 """
 
 #: Distance of the virtual outer neighbours of the first and last membership centers
@@ -35,7 +39,7 @@ _FAR = 1e6
 _LIMIT_X_MAX = 1e4
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def membership(ep, centers_at, count, x, i):
     """Triangular membership ``psi_i(x)`` of eq. (7) (Fig. 3), a partition of unity.
 
@@ -74,14 +78,29 @@ def membership(ep, centers_at, count, x, i):
     return max(min(rising, falling), 0.0)
 
 
-@nb.njit(cache=True)
-def _msnn(ep, net, es, pb_at, te_at, ring, start, v, theta, limited):
+@nb.njit(cache=True, inline="always")
+def _scaled_window(ep, net, es, pb_at, te_at, ring, start, work_at):
+    """Write the net's windows divided by its input scales, oldest first, into
+    ``es[work_at : work_at + 2 n]`` (pedal, then torque): each division once per tap, not
+    once per neuron and tap (the same quotients, so the same sums)."""
+    n = int(ep[net + NF.WINDOW])
+    brake_scale = ep[net + NF.BRAKE_SCALE]
+    torque_scale = ep[net + NF.TORQUE_SCALE]
+    idx = start
+    for t in range(n):
+        es[work_at + t] = es[pb_at + idx] / brake_scale
+        es[work_at + n + t] = es[te_at + idx] / torque_scale
+        idx += 1
+        if idx == ring:
+            idx = 0
+
+
+@nb.njit(cache=True, inline="always")
+def _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, theta, limited):
     n = int(ep[net + NF.WINDOW])
     nb_ = int(ep[net + NF.NB])
     ne = int(ep[net + NF.NE])
     w = int(ep[net + NF.W])
-    brake_scale = ep[net + NF.BRAKE_SCALE]
-    torque_scale = ep[net + NF.TORQUE_SCALE]
     bc = int(ep[net + NF.BRAKE_CENTERS_AT])
     tc = int(ep[net + NF.TORQUE_CENTERS_AT])
     ff = int(ep[net + NF.F_F_AT])
@@ -102,13 +121,9 @@ def _msnn(ep, net, es, pb_at, te_at, ring, start, v, theta, limited):
     for j in range(w):
         z1 = ep[b1 + j]
         z3 = ep[b3 + j]
-        idx = start
         for t in range(n):
-            z1 += es[pb_at + idx] / brake_scale * ep[w1 + t * w + j]
-            z3 += es[te_at + idx] / torque_scale * ep[w3 + t * w + j]
-            idx += 1
-            if idx == ring:
-                idx = 0
+            z1 += es[work_at + t] * ep[w1 + t * w + j]
+            z3 += es[work_at + n + t] * ep[w3 + t * w + j]
         a_dd_brake -= max(z1, 0.0) * ep[w2 + j]
         a_dd_torque += math.tanh(z3) * ep[w4 + j]
     a_dd_torque += ep[net + NF.B4]
@@ -116,13 +131,13 @@ def _msnn(ep, net, es, pb_at, te_at, ring, start, v, theta, limited):
     idx = start
     for t in range(n):
         p = es[pb_at + idx]
-        x = p / brake_scale
+        x = es[work_at + t]
         for i in range(nb_):
             feature = p * membership(ep, bc, nb_, x, i)
             t_f += feature * ep[ff + t * nb_ + i]
             t_br += feature * ep[fr + t * nb_ + i]
         q = es[te_at + idx]
-        y = q / torque_scale
+        y = es[work_at + n + t]
         for i in range(ne):
             t_er += q * membership(ep, tc, ne, y, i) * ep[fe + t * ne + i]
         idx += 1
@@ -136,11 +151,12 @@ def _msnn(ep, net, es, pb_at, te_at, ring, start, v, theta, limited):
     denominator = 1.0 + 2.0 / m * (ep[net + NF.I_WF] / r_f**2 + ep[net + NF.I_WR] / r_r**2)
     a_model_brake = (t_f / r_f + t_br / r_r) / (m * denominator)
     num = (t_er / r_r - ep[net + NF.K_D] * v * v - ep[net + NF.C_V] * v) / m
-    num = num - g * ep[net + NF.C_R] * math.cos(theta) - g * math.sin(theta)
+    cos_theta = math.cos(theta)
+    num = num - g * ep[net + NF.C_R] * cos_theta - g * math.sin(theta)
     a_model_rest = num / denominator
     if limited:  # msnn-fl: smooth friction limit on the braking deceleration
         demand = max(-(a_model_brake + a_dd_brake), 0.0)
-        limit = ep[net + NF.MU_LIM] * g * math.cos(theta)
+        limit = ep[net + NF.MU_LIM] * g * cos_theta
         x = min(demand / limit, _LIMIT_X_MAX)
         p_ = ep[net + NF.SHARPNESS]
         a_brake = -limit * (x * (1.0 + x**p_) ** (-1.0 / p_))
@@ -149,14 +165,12 @@ def _msnn(ep, net, es, pb_at, te_at, ring, start, v, theta, limited):
     return a_model_rest + a_brake + a_dd_torque
 
 
-@nb.njit(cache=True)
-def _msnn_authors(ep, net, es, pb_at, te_at, ring, start, v):
+@nb.njit(cache=True, inline="always")
+def _msnn_authors(ep, net, es, pb_at, te_at, ring, start, work_at, v):
     n = int(ep[net + NF.WINDOW])
     nb_ = int(ep[net + NF.NB])
     ne = int(ep[net + NF.NE])
     w = int(ep[net + NF.W])
-    brake_scale = ep[net + NF.BRAKE_SCALE]
-    torque_scale = ep[net + NF.TORQUE_SCALE]
     bc = int(ep[net + NF.BRAKE_CENTERS_AT])
     tc = int(ep[net + NF.TORQUE_CENTERS_AT])
     fb = int(ep[net + NF.F_F_AT])
@@ -184,11 +198,11 @@ def _msnn_authors(ep, net, es, pb_at, te_at, ring, start, v):
     idx = start
     for t in range(n):
         p = es[pb_at + idx]
-        x = p / brake_scale
+        x = es[work_at + t]
         for i in range(nb_):
             t_b += p * membership(ep, bc, nb_, x, i) * ep[fb + t * nb_ + i]
         q = es[te_at + idx]
-        y = q / torque_scale
+        y = es[work_at + n + t]
         for i in range(ne):
             t_e += q * membership(ep, tc, ne, y, i) * ep[fe + t * ne + i]
         idx += 1
@@ -204,33 +218,25 @@ def _msnn_authors(ep, net, es, pb_at, te_at, ring, start, v):
     return 0.5 * (a_model + a_dd)
 
 
-@nb.njit(cache=True)
-def _msnn18(ep, net, es, pb_at, te_at, ring, start, v, theta):
+@nb.njit(cache=True, inline="always")
+def _msnn18(ep, net, es, work_at, v, theta):
     n = int(ep[net + NF.WINDOW])
-    brake_scale = ep[net + NF.BRAKE_SCALE]
-    torque_scale = ep[net + NF.TORQUE_SCALE]
     f_b = int(ep[net + NF.F_B_AT])
     f_e = int(ep[net + NF.F_E_AT])
     brake = 0.0
     torque = 0.0
-    idx = start
     for t in range(n):
-        brake += es[pb_at + idx] / brake_scale * ep[f_b + t]
-        torque += es[te_at + idx] / torque_scale * ep[f_e + t]
-        idx += 1
-        if idx == ring:
-            idx = 0
+        brake += es[work_at + t] * ep[f_b + t]
+        torque += es[work_at + n + t] * ep[f_e + t]
     vn = v / ep[net + NF.SPEED_SCALE]
     a_speed = ep[net + NF.K_V2] * vn**2 + ep[net + NF.C_0]
     return a_speed - max(brake, 0.0) + ep[net + NF.K_THETA] * theta + torque
 
 
-@nb.njit(cache=True)
-def _gpnn(ep, net, es, pb_at, te_at, ring, start, v, theta):
+@nb.njit(cache=True, inline="always")
+def _gpnn(ep, net, es, work_at, v, theta):
     n = int(ep[net + NF.WINDOW])
     width = int(ep[net + NF.W])
-    brake_scale = ep[net + NF.BRAKE_SCALE]
-    torque_scale = ep[net + NF.TORQUE_SCALE]
     w1 = int(ep[net + NF.W1_AT])
     b1 = int(ep[net + NF.B1_AT])
     w2 = int(ep[net + NF.W2_AT])
@@ -238,20 +244,16 @@ def _gpnn(ep, net, es, pb_at, te_at, ring, start, v, theta):
     out = ep[net + NF.B2]
     for j in range(width):
         z = ep[b1 + j]
-        idx = start
         for t in range(n):  # x = [pn (n), tn (n), vn, theta]
-            z += es[pb_at + idx] / brake_scale * ep[w1 + t * width + j]
-            z += es[te_at + idx] / torque_scale * ep[w1 + (n + t) * width + j]
-            idx += 1
-            if idx == ring:
-                idx = 0
+            z += es[work_at + t] * ep[w1 + t * width + j]
+            z += es[work_at + n + t] * ep[w1 + (n + t) * width + j]
         z += vn * ep[w1 + 2 * n * width + j] + theta * ep[w1 + (2 * n + 1) * width + j]
         out += max(z, 0.0) * ep[w2 + j]
     return out
 
 
-@nb.njit(cache=True)
-def net_predict(ep, net, es, pb_at, te_at, ring, head, v, theta):
+@nb.njit(cache=True, inline="always")
+def net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta):
     """Predicted acceleration [m/s^2] of one net at the newest sample of the windows.
 
     Parameters
@@ -268,6 +270,8 @@ def net_predict(ep, net, es, pb_at, te_at, ring, head, v, theta):
         Ring length (at least the net's window length ``n``).
     head : int
         Ring index of the newest sample ``k``; the window is ``k-n+1 .. k``.
+    work_at : int
+        Offset in ``es`` of ``2 n`` values of scratch (the scaled windows), overwritten.
     v : float
         Speed at ``k`` [m/s].
     theta : float
@@ -284,15 +288,16 @@ def net_predict(ep, net, es, pb_at, te_at, ring, head, v, theta):
     start = head - n + 1
     if start < 0:
         start += ring
+    _scaled_window(ep, net, es, pb_at, te_at, ring, start, work_at)
     arch = int(ep[net + NF.ARCH])
     if arch == ARCH_MSNN:
-        return _msnn(ep, net, es, pb_at, te_at, ring, start, v, theta, False)
+        return _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, theta, False)
     if arch == ARCH_MSNN_FL:
-        return _msnn(ep, net, es, pb_at, te_at, ring, start, v, theta, True)
+        return _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, theta, True)
     if arch == ARCH_MSNN18:
-        return _msnn18(ep, net, es, pb_at, te_at, ring, start, v, theta)
+        return _msnn18(ep, net, es, work_at, v, theta)
     if arch == ARCH_GPNN:
-        return _gpnn(ep, net, es, pb_at, te_at, ring, start, v, theta)
+        return _gpnn(ep, net, es, work_at, v, theta)
     if arch == ARCH_MSNN_AUTHORS:
-        return _msnn_authors(ep, net, es, pb_at, te_at, ring, start, v)
+        return _msnn_authors(ep, net, es, pb_at, te_at, ring, start, work_at, v)
     return math.nan

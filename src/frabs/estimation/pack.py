@@ -371,8 +371,9 @@ def pack_estimator(
         at += q
     header[EP.ES_PB] = at
     header[EP.ES_TE] = at + ring
-    header[EP.ES_HISTORY] = at + 2 * ring
-    header[EP.ES_SIZE] = at + 2 * ring + window * q
+    header[EP.ES_WORK] = at + 2 * ring
+    header[EP.ES_HISTORY] = at + 4 * ring
+    header[EP.ES_SIZE] = at + 4 * ring + window * q
     blocks = []
     base = header.size
     for i, (net, info) in enumerate(zip(nets, infos, strict=True)):
