@@ -339,3 +339,19 @@ def test_the_stack_export_is_calibrated_for_the_car_it_names(tmp_path, capsys):
     assert code == 0
     header = (out / "frabs_abs.h").read_text()
     assert "wheel radius 0.355 m" in header  # the SUV's rolling radius, not today's 0.305 m
+
+
+def test_the_numba_timing_steps_the_loops_kernel_on_the_controllers_state(models, drive):
+    from frabs.abs.adaptive_layout import AdaptiveState
+    from frabs.abs.guard import Held
+    from frabs.deploy.bench import time_python
+    from frabs.estimation.layout import ES
+
+    controller = adaptive_controller(models)
+    rows = 1001
+    state = controller.state.copy()
+    ns = time_python(controller, drive.meas[:rows], drive.requested[:rows], state)
+    assert ns.shape == (rows,) and (ns > 0).all()
+    # the estimator ran every Ts (50 steps) in the adaptive block behind the guard's
+    assert state[Held.N + AdaptiveState.EST + ES.STEPS] == (rows - 1) // 50
+    assert state[Held.REJECTED] == 0.0

@@ -14,8 +14,10 @@ over those steps [µs]:
     ABS-only steps between two estimator steps run too, untimed in the
     median); one ctypes call for the whole timing loop.
 ``step_us_python``
-    frabs' compiled step (:func:`frabs.abs.adaptive.adaptive_step`, numba)
-    called from Python once per 1 ms step, timed with ``perf_counter_ns``
+    frabs' compiled step, numba: the kernel the simulator's loop runs for this
+    controller (:func:`frabs.abs.guard.guarded_adaptive_step`, the adaptive step
+    behind the input guard, as the C's ``frabs_step``), called from Python once per
+    1 ms step on the controller's own state, timed with ``perf_counter_ns``
     around each call (the dispatch from Python included).
 ``step_us_torch``
     The Q nets in PyTorch eager (``frabs.msnn.torch_models``: the fuzzy
@@ -148,21 +150,26 @@ def time_onnx(models, windows: list[list]) -> np.ndarray:
     return ns
 
 
-def time_python(controller, meas: np.ndarray, requested: np.ndarray) -> np.ndarray:
-    """Nanoseconds of every call of the numba ``adaptive_step`` from Python over the rows."""
-    from frabs.abs.adaptive import adaptive_step
+def time_python(
+    controller, meas: np.ndarray, requested: np.ndarray, state: np.ndarray | None = None
+) -> np.ndarray:
+    """Nanoseconds of every call of the numba ``guarded_adaptive_step`` from Python over the
+    rows (the controller's state holds the guard's block first, then the adaptive ABS's).
+
+    ``state``: the state stepped, in place (default: a copy of the controller's)."""
+    from frabs.abs.guard import guarded_adaptive_step
     from frabs.abs.outputs import Flag
 
     params = controller.params
-    state = controller.state.copy()
+    state = controller.state.copy() if state is None else state
     command, flags = np.zeros(4), np.zeros(Flag.N)
-    adaptive_step(params, state.copy(), meas[0], requested[0], command, flags)  # compile / load
+    guarded_adaptive_step(params, state.copy(), meas[0], requested[0], command, flags)  # load
     ns = np.zeros(meas.shape[0])
     clock = time.perf_counter_ns
     for k in range(meas.shape[0]):
         m, r = meas[k], requested[k]
         t0 = clock()
-        adaptive_step(params, state, m, r, command, flags)
+        guarded_adaptive_step(params, state, m, r, command, flags)
         ns[k] = clock() - t0
     return ns
 
