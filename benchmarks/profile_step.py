@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import ctypes
 import json
+import math
 import subprocess
 import sys
 import tempfile
@@ -73,11 +74,14 @@ double prof_run(int kernel, double *snaps, long nsnap, long width, const double 
             if (kernel == 0) {
                 double *es = snap + est_off;
                 int64_t head = (int64_t)es[ES_HEAD];
+                double v = m[FRABS_MEAS_SPEED], theta = m[FRABS_MEAS_SLOPE];
+#if NET_TRIG
+                double cos_theta = cos(theta), sin_theta = sin(theta);
+#endif
                 for (i = 0; i < q; i++) {
                     int64_t net = (int64_t)pe[EP_MODELS + i * MODEL_FIELDS + ModelField_NET];
                     sink += net_predict(pe, net, es, (int64_t)pe[EP_ES_PB], (int64_t)pe[EP_ES_TE],
-                                        (int64_t)pe[EP_RING], head, WORK_ARG m[FRABS_MEAS_SPEED],
-                                        m[FRABS_MEAS_SLOPE]);
+                                        (int64_t)pe[EP_RING], head, NET_TAIL);
                 }
                 continue;
             }
@@ -102,12 +106,15 @@ double prof_run(int kernel, double *snaps, long nsnap, long width, const double 
 """
 
 
-def _work_arg() -> str:
-    """The scratch argument of ``net_predict`` in C, if this tree's kernel takes one (so that
-    the script times the trees before and after the scratch alike)."""
+def _tail() -> tuple[str, str]:
+    """The C arguments of ``net_predict`` after ``head``, in the form this tree's kernel takes
+    (so that the script times the trees before and after the scratch and the slope's sine and
+    cosine alike)."""
     from frabs.estimation.layout import EP
 
-    return "(int64_t)pe[EP_ES_WORK]," if hasattr(EP, "ES_WORK") else ""
+    if hasattr(EP, "ES_WORK"):
+        return "1", "(int64_t)pe[EP_ES_WORK], v, theta, cos_theta, sin_theta"
+    return "0", "v, theta"
 
 
 def _numba_kernels():
@@ -118,29 +125,30 @@ def _numba_kernels():
     from frabs.vehicle.measurements import Meas
 
     if hasattr(EP, "ES_WORK"):
-        work_at = int(EP.ES_WORK)
+        work_field = int(EP.ES_WORK)
 
         @nb.njit
-        def predict(pe, net, es, head, v, theta):
-            return net_predict(
-                pe,
-                net,
-                es,
-                int(pe[EP.ES_PB]),
-                int(pe[EP.ES_TE]),
-                int(pe[EP.RING]),
-                head,
-                int(pe[work_at]),
-                v,
-                theta,
-            )
+        def nets(pe, es, head, v, theta):
+            pb_at, te_at, ring = int(pe[EP.ES_PB]), int(pe[EP.ES_TE]), int(pe[EP.RING])
+            work_at = int(pe[work_field])
+            cos_theta, sin_theta = math.cos(theta), math.sin(theta)
+            out = 0.0
+            for i in range(int(pe[EP.Q])):
+                net = int(pe[EP.MODELS + i * MODEL_FIELDS + ModelField.NET])
+                out += net_predict(
+                    pe, net, es, pb_at, te_at, ring, head, work_at, v, theta, cos_theta, sin_theta
+                )
+            return out
     else:
 
         @nb.njit
-        def predict(pe, net, es, head, v, theta):
-            return net_predict(
-                pe, net, es, int(pe[EP.ES_PB]), int(pe[EP.ES_TE]), int(pe[EP.RING]), head, v, theta
-            )
+        def nets(pe, es, head, v, theta):
+            pb_at, te_at, ring = int(pe[EP.ES_PB]), int(pe[EP.ES_TE]), int(pe[EP.RING])
+            out = 0.0
+            for i in range(int(pe[EP.Q])):
+                net = int(pe[EP.MODELS + i * MODEL_FIELDS + ModelField.NET])
+                out += net_predict(pe, net, es, pb_at, te_at, ring, head, v, theta)
+            return out
 
     @nb.njit
     def run(kernel, snaps, meas, requested, reps, est_off, pe, p):
@@ -148,16 +156,12 @@ def _numba_kernels():
         command = np.zeros(4)
         flags = np.zeros(32)
         sink = 0.0
-        q = int(pe[EP.Q])
         for _ in range(reps):
             for k in range(snaps.shape[0]):
                 m = meas[k]
                 if kernel == 0:
                     es = snaps[k, est_off:]
-                    head = int(es[ES.HEAD])
-                    for i in range(q):
-                        net = int(pe[EP.MODELS + i * MODEL_FIELDS + ModelField.NET])
-                        sink += predict(pe, net, es, head, m[Meas.SPEED], m[Meas.SLOPE])
+                    sink += nets(pe, es, int(es[ES.HEAD]), m[Meas.SPEED], m[Meas.SLOPE])
                     continue
                 work[:] = snaps[k]
                 es = work[est_off:]
@@ -242,7 +246,9 @@ def main(argv=None) -> int:
     best_c = {}
     with tempfile.TemporaryDirectory(prefix="frabs-prof-") as tmp:
         generate_c(nets).write(tmp)
-        (Path(tmp) / "prof.c").write_text(HARNESS.replace("WORK_ARG", _work_arg()))
+        trig, tail = _tail()
+        harness = HARNESS.replace("NET_TRIG", trig).replace("NET_TAIL", tail)
+        (Path(tmp) / "prof.c").write_text(harness)
         lib_path = Path(tmp) / "libprof.so"
         cmd = [compiler(), *STRICT_FLAGS, "-fPIC", "-shared", "-o", str(lib_path), "prof.c", "-lm"]
         subprocess.run(cmd, cwd=tmp, check=True)
