@@ -59,7 +59,7 @@ from frabs.estimation.layout import ES
 from frabs.vehicle.measurements import Meas
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _wheels(p, pa, s, meas, requested, command):
     """The four wheels with the beta in force and the torque-shaping rules."""
     s_abs = s[AdaptiveState.ABS : AdaptiveState.ABS + AbsState.N]
@@ -103,7 +103,7 @@ def _wheels(p, pa, s, meas, requested, command):
         command[i] = wheel_step(pa, s_abs, i, slip, requested[i], speed, beta, shaping)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def adaptive_step(p, s, meas, requested, command, flags):
     """One 1 ms step of the friction-aware ABS (the module docstring's three stages).
 

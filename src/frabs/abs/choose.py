@@ -39,7 +39,7 @@ from frabs.estimation.kernels import (
 from frabs.vehicle.measurements import Meas
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def select_class(p, pa, s, model):
     """Model ``model`` is selected: its road class's beta row goes in force on both sides."""
     road = int(p[AdaptiveParam.BETA_OF + model])
@@ -48,14 +48,14 @@ def select_class(p, pa, s, model):
     put_class_row(pa, s, road)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def settle(p, s):
     """Rule 2: after a change of class the selection holds for the settle time."""
     if p[AdaptiveParam.SETTLE_ON] > 0.0:
         s[AdaptiveState.HOLD] = p[AdaptiveParam.SETTLE_TIME]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def below(p, q, low, high):
     """Whether model ``low`` is of a lower road class than model ``high``."""
     j = low
@@ -68,7 +68,7 @@ def below(p, q, low, high):
     return False
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def down(p, q, model):
     """The model one road class below ``model`` (``model`` itself: the lowest already)."""
     for j in range(q):
@@ -77,7 +77,7 @@ def down(p, q, model):
     return model
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def nearest(p, pa, q, mu):
     """The model whose road class's friction is nearest ``mu``."""
     best = 0
@@ -91,13 +91,13 @@ def nearest(p, pa, q, mu):
     return best
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def frozen(p, meas):
     """Rule 5: below the freeze speed nothing moves the selection down any more."""
     return p[AdaptiveParam.FREEZE_ON] > 0.0 and meas[Meas.SPEED] < p[AdaptiveParam.FREEZE_SPEED]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def start_braking(p, pa, s):
     """A hard braking starts: its probes and peak reads start afresh; rule 1 selects the
     start class (the pedal's rise is a change too: the selection settles)."""
@@ -114,7 +114,7 @@ def start_braking(p, pa, s):
         settle(p, s)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def told_road(p, s, meas, true_mu):
     """The reference probe ``paper-onset-oracle``: when a hard braking begins (the pedal
     passes the hard-braking threshold), the class nearest the true friction ``true_mu`` is
@@ -130,7 +130,7 @@ def told_road(p, s, meas, true_mu):
         select_class(p, pa, s, nearest(p, pa, int(p[AdaptiveParam.Q]), true_mu))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def estimator_turn(p, pa, pe, s, meas):
     """Every Ts: the estimator's step, then rules 2-5 and 7's veto decide whether its
     choice is taken."""
@@ -170,7 +170,7 @@ def estimator_turn(p, pa, pe, s, meas):
         estimator_force(s_est, model)  # a peak read's, between two classes)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def settle_low(s):
     """After a step down: each engaged wheel above the new beta's T_bmin holds there
     until it recovers, instead of releasing at the deep slip of the old class's cycle
@@ -183,7 +183,7 @@ def settle_low(s):
             s[AdaptiveState.ABS + AbsState.Q + i] = HOLD_LOW
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def peak_read(p, pa, pe, s, meas, hard, q_left, q_right, was_left, was_right):
     """The peak read of the front wheels (:mod:`frabs.abs.peak`) and rules 7-9 and 17.
 
@@ -256,7 +256,7 @@ def peak_read(p, pa, pe, s, meas, hard, q_left, q_right, was_left, was_right):
     s[AdaptiveState.SPARE] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def probe(p, pa, pe, s, requested, hard):
     """Rule 6: both front wheels held at T_bmax without reaching lambda_max, while the
     driver asks for more, show grip the beta does not use: one class up (first to the

@@ -49,7 +49,7 @@ class Beta(NamedTuple):
     slip_max: float  # lambda_max [-]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def fsm_step(q, torque, slip, request, beta, rate, h, lower_factor, low_raise):
     """One step of the four-state logic.
 

@@ -169,7 +169,7 @@ Held = layout(
 )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def input_status(meas, requested):
     """Status bits of one step's inputs that need no history (0: all finite and in range)."""
     status = 0
@@ -197,7 +197,7 @@ def input_status(meas, requested):
     return status
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _count_repeats(s, meas, requested, h):
     """Count the steps each watched reading has kept its value while the car brakes, follow
     how lively each is, and carry each hold's reference (the module docstring)."""
@@ -230,7 +230,7 @@ def _count_repeats(s, meas, requested, h):
         s[Held.HOLD_REF] += h * acc  # the speed change the accelerometer saw in the hold
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _implausible(s, c, h):
     """Whether held reading ``c`` contradicts the other channels (the module docstring; an
     accelerometer never does)."""
@@ -243,7 +243,7 @@ def _implausible(s, c, h):
     return moved > HOLD_DV + ACC_TRUST * span
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _count_pedal_drift(s, meas, requested):
     """Count the steps the pedal reading has stayed put while the driver's front request
     moved away from where it was when the pedal last moved."""
@@ -262,7 +262,7 @@ def _count_pedal_drift(s, meas, requested):
         s[Held.PEDAL_SAME] = 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _reckon_speed(s, meas, faults, h):
     """Carry the speed estimate: the reading while it is valid and moving, else the last one
     moved on by the accelerometer (NaN when the accelerometer is at fault too)."""
@@ -277,7 +277,7 @@ def _reckon_speed(s, meas, faults, h):
         s[Held.V_EST] = math.nan
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def screen(s, meas, requested, h):
     """Screen one step's inputs; returns ``(status, faults)`` (bits :data:`STATUS_NONFINITE`
     ..., :data:`FAULT_SPEED` ...) and leaves in ``s[Held.MEAS:]`` the readings the logic is
@@ -335,7 +335,7 @@ def screen(s, meas, requested, h):
     return status, faults
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _release(s, status, faults, h, command, flags):
     """The outputs to the caller: the logic's (held while rejected), or after a fault longer
     than FALLBACK_TIME the driver's last valid request; the status and faults among the
@@ -357,7 +357,7 @@ def _release(s, status, faults, h, command, flags):
     return status
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def guarded_adaptive_step(p, s, meas, requested, command, flags):
     """:func:`frabs.abs.adaptive.adaptive_step` behind the input guard; returns the status.
 
@@ -377,7 +377,7 @@ def guarded_adaptive_step(p, s, meas, requested, command, flags):
     return _release(s, status, faults, h, command, flags)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def guarded_standard_step(p, s, meas, true_mu, requested, command, flags):
     """:func:`frabs.abs.standard.standard_step` behind the input guard; returns the status."""
     h = p[AbsParam.DT]

@@ -29,7 +29,7 @@ Flag = layout(
 )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def no_flags(flags):
     """The flags of no ABS: nothing modulated, no beta, no estimate."""
     flags[Flag.ABS_FRONT] = 0.0

@@ -90,7 +90,7 @@ def pack_peak(knowledge) -> np.ndarray:
     return np.concatenate([head, knowledge.tire_rows()[0]])
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def peak_step(pk, w, applied, omega, last, acc):
     """One step for one front wheel (state ``w``): returns the friction it uses now [-].
 
@@ -109,7 +109,7 @@ def peak_step(pk, w, applied, omega, last, acc):
     return w[PeakWheel.FORCE] / max(dx, 1.0)  # the force over the tire's peak force at mu 1
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def peak_window(pk, w, used):
     """Add ``used`` to the wheel's window."""
     w[PeakWheel.AGE] += pk[PeakParam.DT]
@@ -120,13 +120,13 @@ def peak_window(pk, w, used):
     w[PeakWheel.MAX_NOW] = max(w[PeakWheel.MAX_NOW], used)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def peak_top(w):
     """The largest friction the wheel used over the window [-]."""
     return max(w[PeakWheel.MAX_NOW], w[PeakWheel.MAX_BEFORE])
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def peak_forget(w):
     """Empty the wheel's window (a new braking)."""
     w[PeakWheel.MAX_NOW] = 0.0

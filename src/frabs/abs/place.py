@@ -21,7 +21,7 @@ from frabs.abs.adaptive_layout import AdaptiveParam, AdaptiveState
 from frabs.abs.standard import AbsParam, RoadField
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def beta_row(s, i):
     """Where wheel ``i``'s beta row starts in the adaptive state: each front wheel its
     side's, both rear wheels the row of the side with less friction (select-low)."""
@@ -34,7 +34,7 @@ def beta_row(s, i):
     return AdaptiveState.BETA
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def put_class_row(pa, s, road):
     """Both sides take the table's row ``road`` (a change of road class)."""
     row = AbsParam.ROADS + road * RoadField.N
@@ -43,7 +43,7 @@ def put_class_row(pa, s, road):
         s[AdaptiveState.BETA_RIGHT + f] = pa[row + f]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def interpolate(pa, s, mu, at):
     """Put in the side's row starting at ``at`` the beta interpolated linearly in friction
     ``mu`` between the two road classes around it (the table is ordered driest first;
@@ -65,7 +65,7 @@ def interpolate(pa, s, mu, at):
         s[at + f] = pa[b + f] + w * (pa[a + f] - pa[b + f])
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def place(p, pa, s, left, right):
     """Rules 8-9: place each side's beta at its front wheel's peak read (``left``,
     ``right``) plus the bias; reads closer than the split gap (or rule 9 off) are one

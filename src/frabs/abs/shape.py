@@ -28,7 +28,7 @@ from frabs.abs.slip import LOCKED_SLIP
 from frabs.abs.wheels import WheelModel, excess_torque
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def will_lock(slip, speed, excess, inertia, radius, rate, lag):
     """Whether a wheel beyond the peak would lock before lowering its torque at the
     logic's rate ``rate`` [N m/s] could relieve it (rule 11).
@@ -47,14 +47,14 @@ def will_lock(slip, speed, excess, inertia, radius, rate, lag):
     return (LOCKED_SLIP - slip) * speed < decel * (lag + excess / rate)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def recovering(slip, slip_rate, slip_max, cap, rate_limit):
     """Whether a wheel beyond lambda_max is coming back (rule 14): its slip falls, or (below
     ``cap`` times lambda_max) rises slower than ``rate_limit`` [1/s]."""
     return slip_rate < 0.0 or (slip <= cap * slip_max and slip_rate < rate_limit)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def engage_target(on, fraction, torque, t_min):
     """Where the torque falls at engagement [N m]: T_bmin, or (rule 10) at most ``fraction``
     of the torque ``torque`` that made the wheel pass lambda_max."""
@@ -63,13 +63,13 @@ def engage_target(on, fraction, torque, t_min):
     return t_min
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def raise_factor(on, factor):
     """Rate of a raise below T_bmin, in multiples of k (rule 15; 1: the paper's logic)."""
     return factor if on else 1.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def release_factor(p, m, i, slip, slip_max, speed, acc, rate, radius):
     """The lowering rate of wheel ``i`` now, in multiples of k (rules 11-13; 1: none).
 
@@ -117,7 +117,7 @@ class Wheel(NamedTuple):
     rate: float  # k of its axle [N m/s]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def lower_factor(p, m, i, wheel, beta, speed, acc, radius):
     """The lowering rate factor of wheel ``i`` (:class:`Wheel`) with ``beta``
     (:class:`frabs.abs.fsm.Beta`) for the four-state logic (rules 11-14); ``speed`` [m/s],

@@ -44,7 +44,7 @@ REFERENCE_GAIN = 2.0
 REFERENCE_MAX_RISE = 1.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def braking_slip(omega, radius, speed):
     """Braking slip magnitude of one wheel [-], zero in traction."""
     v = max(speed, SLIP_SPEED_FLOOR)
@@ -52,7 +52,7 @@ def braking_slip(omega, radius, speed):
     return slip if slip > 0.0 else 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def reference_step(v_ref, omegas, radius, acc, braking, h):
     """Advance the estimated vehicle speed [m/s] by one step ``h``.
 

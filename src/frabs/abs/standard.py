@@ -97,7 +97,7 @@ AbsState = layout(
 )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def speed_stage(p, s, meas, braking):
     """Update the speed references; the speed the slip is computed from [m/s]."""
     h = p[AbsParam.DT]
@@ -114,13 +114,13 @@ def speed_stage(p, s, meas, braking):
     return s[AbsState.V_MEAS]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def is_braking(requested):
     """Whether the driver brakes (the front or the rear request above REQUEST_MIN)."""
     return requested[0] > REQUEST_MIN or requested[2] > REQUEST_MIN
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def wheel_slip(p, omega, speed):
     """Braking slip [-] of a wheel turning at ``omega`` [rad/s] (its value at the last step
     stays in the state until :func:`wheel_step` stores this one)."""
@@ -135,7 +135,7 @@ class Shaping(NamedTuple):
     dump_to: float  # where the torque falls at engagement [N m] (the standard ABS: T_bmin)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def axle_beta(table, row, front):
     """The beta of a front or a rear wheel in the road-table row at ``table[row:]``
     (:data:`RoadField`)."""
@@ -147,7 +147,7 @@ def axle_beta(table, row, front):
     )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def wheel_step(p, s, i, slip, request, speed, beta, shaping):
     """Engagement, release and the four-state logic of wheel ``i`` with ``beta``
     (:class:`frabs.abs.fsm.Beta`) and ``shaping`` (:class:`Shaping`); its torque
@@ -179,7 +179,7 @@ def wheel_step(p, s, i, slip, request, speed, beta, shaping):
     return torque
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def axle_flags(s, flags):
     """The flags ``ABS_FRONT``, ``ABS_REAR``: the ABS modulates a front, a rear wheel."""
     front = s[AbsState.ENGAGED] > 0.0 or s[AbsState.ENGAGED + 1] > 0.0
@@ -188,7 +188,7 @@ def axle_flags(s, flags):
     flags[Flag.ABS_REAR] = 1.0 if rear else 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def oracle_row(p, mu):
     """The road-table row whose friction is nearest ``mu``."""
     sel = 0
@@ -201,7 +201,7 @@ def oracle_row(p, mu):
     return sel
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def standard_step(p, s, meas, true_mu, requested, command, flags):
     """One 1 ms step of the standard ABS on all four wheels.
 

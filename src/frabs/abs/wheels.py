@@ -46,14 +46,14 @@ WheelModel = layout(
 )
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def last_omega(m, i, omega):
     """Wheel ``i``'s speed at the last step [rad/s] (this one's at the first step)."""
     last = m[WheelModel.OMEGA_LAST + i]
     return omega if last == 0.0 else last
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def observe(m, i, omega, h):
     """Update wheel ``i``'s low-passed acceleration with its measured speed ``omega``."""
     rate_now = (omega - last_omega(m, i, omega)) / h
@@ -61,7 +61,7 @@ def observe(m, i, omega, h):
     m[at] += (rate_now - m[at]) * min(1.0, h / OMEGA_RATE_FILTER_TIME)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def apply(m, command, h, lag):
     """The brake model takes this step's commands [N m]: a first-order lag of ``lag`` [s]."""
     for i in range(4):
@@ -69,14 +69,14 @@ def apply(m, command, h, lag):
         m[at] += (command[i] - m[at]) * min(1.0, h / lag)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def remember(m, omegas):
     """This step's measured wheel speeds become the last ones."""
     for i in range(4):
         m[WheelModel.OMEGA_LAST + i] = omegas[i]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def calibrate(m, meas_speed, omegas, radius, h, time_constant, limit):
     """Rule 16: learn each front wheel's speed scale from a free-rolling step (the caller
     decides it is one), ``meas_speed / (omega r)``, over ``time_constant`` [s], within
@@ -92,7 +92,7 @@ def calibrate(m, meas_speed, omegas, radius, h, time_constant, limit):
     m[WheelModel.SCALE + 3] = mean
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def excess_torque(m, i, acc, radius, inertia):
     """Torque [N m] beyond what the road takes: J (a/r - dw/dt) of the spin balance."""
     return inertia * (acc / radius - m[WheelModel.OMEGA_RATE + i])

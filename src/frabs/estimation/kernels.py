@@ -53,7 +53,7 @@ but adds no evidence.
 """
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def estimator_reset(ep, es):
     """Put ``es`` in its initial state: no sample seen, the initial model selected.
 
@@ -80,7 +80,7 @@ def estimator_reset(ep, es):
     es[ES.HISTORY_HEAD] = ep[EP.WINDOW] - 1.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _push(ep, es, brake_pedal, motor_torque, refill):
     """Write one input sample into the rings; ``refill`` fills the whole window with it."""
     ring = int(ep[EP.RING])
@@ -102,14 +102,14 @@ def _push(ep, es, brake_pedal, motor_torque, refill):
     es[ES.FILLED] = min(es[ES.FILLED] + 1.0, float(ring))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _confidence(likelihood, q, upper):
     """Map the selected model's likelihood from [1/Q, upper] onto [0, 1]."""
     value = (likelihood - 1.0 / q) / (upper - 1.0 / q)
     return min(max(value, 0.0), 1.0)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _select_wta(ep, es, q, selected):
     err_at = int(ep[EP.ES_ERROR])
     best = selected
@@ -132,7 +132,7 @@ def _select_wta(ep, es, q, selected):
     return best
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _select_msprt(ep, es, q, selected):
     window = int(ep[EP.WINDOW])
     ev_at = int(ep[EP.ES_EVIDENCE])
@@ -173,7 +173,7 @@ def _select_msprt(ep, es, q, selected):
     return selected
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def _evidence_step(ep, es, acc, flags):
     """Steps 3-5 of the module docstring, from the predictions already in ``es``."""
     q = int(ep[EP.Q])
@@ -208,7 +208,7 @@ def _evidence_step(ep, es, acc, flags):
     return selected
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def estimator_step(ep, es, brake_pedal, motor_torque, speed, slope, acc):
     """Advance the estimator by one sample (every ``Ts``) and return the selected model.
 
@@ -318,7 +318,7 @@ def log_estimate(samples: int, q: int) -> LogEstimate:
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def run_log(ep, es, signals, estimate):
     """Run :func:`estimator_step` over a whole log (the batch estimate).
 
@@ -339,7 +339,7 @@ def run_log(ep, es, signals, estimate):
         estimate.flagged[k] = int(es[ES.FLAGGED])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, _nrt=False)
 def select_log(ep, es, pred, acc, selected):
     """The selection alone (steps 3-5) over a log whose predictions are known.
 
@@ -362,32 +362,32 @@ def select_log(ep, es, pred, acc, selected):
         selected[k] = _evidence_step(ep, es, acc[k], flags)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def estimator_selected(es):
     """The model selected now (index)."""
     return int(es[ES.SELECTED])
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def estimator_mu_hat(es):
     """The friction estimate sum_i L_i mu_i [-]."""
     return es[ES.MU_HAT]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def estimator_salience(ep, es, i):
     """Model ``i``'s salience S_i, eq. (10) (MSPRT; NaN before any evidence)."""
     return es[int(ep[EP.ES_SALIENCE]) + i]
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def estimator_force(es, model):
     """Overrule the selection: model ``model`` is selected from now on (the evidence is
     kept; the selection moves again by eq. 12 from the next step)."""
     es[ES.SELECTED] = model
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def estimator_forget(ep, es):
     """Drop the evidence gathered so far (the MSPRT's history): a caller that changed what
     the car does (a new beta) makes the old evidence void."""

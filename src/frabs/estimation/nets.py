@@ -39,7 +39,7 @@ _FAR = 1e6
 _LIMIT_X_MAX = 1e4
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def membership(ep, centers_at, count, x, i):
     """Triangular membership ``psi_i(x)`` of eq. (7) (Fig. 3), a partition of unity.
 
@@ -78,7 +78,7 @@ def membership(ep, centers_at, count, x, i):
     return max(min(rising, falling), 0.0)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _scaled_window(ep, net, es, pb_at, te_at, ring, start, work_at):
     """Write the net's windows divided by its input scales, oldest first, into
     ``es[work_at : work_at + 2 n]`` (pedal, then torque): each division once per tap, not
@@ -95,7 +95,7 @@ def _scaled_window(ep, net, es, pb_at, te_at, ring, start, work_at):
             idx = 0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, cos_theta, sin_theta, limited):
     n = int(ep[net + NF.WINDOW])
     nb_ = int(ep[net + NF.NB])
@@ -164,7 +164,7 @@ def _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, cos_theta, sin_the
     return a_model_rest + a_brake + a_dd_torque
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _msnn_authors(ep, net, es, pb_at, te_at, ring, start, work_at, v):
     n = int(ep[net + NF.WINDOW])
     nb_ = int(ep[net + NF.NB])
@@ -217,7 +217,7 @@ def _msnn_authors(ep, net, es, pb_at, te_at, ring, start, work_at, v):
     return 0.5 * (a_model + a_dd)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _msnn18(ep, net, es, work_at, v, theta):
     n = int(ep[net + NF.WINDOW])
     f_b = int(ep[net + NF.F_B_AT])
@@ -232,7 +232,7 @@ def _msnn18(ep, net, es, work_at, v, theta):
     return a_speed - max(brake, 0.0) + ep[net + NF.K_THETA] * theta + torque
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def _gpnn(ep, net, es, work_at, v, theta):
     n = int(ep[net + NF.WINDOW])
     width = int(ep[net + NF.W])
@@ -251,7 +251,7 @@ def _gpnn(ep, net, es, work_at, v, theta):
     return out
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, _nrt=False, inline="always")
 def net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta, cos_theta, sin_theta):
     """Predicted acceleration [m/s^2] of one net at the newest sample of the windows.
 
