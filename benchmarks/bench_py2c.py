@@ -67,20 +67,18 @@ def main() -> None:
     args = parser.parse_args()
 
     from frabs import scenarios
-    from frabs.abs.adaptive import adaptive_controller
     from frabs.deploy.c_codegen import generate_c
     from frabs.deploy.c_runtime import CStack
     from frabs.deploy.replay import record
     from frabs.paper.msnn_benchmark import road_models
-    from frabs.vehicle.params import VehicleParams
+    from frabs.sim.controllers import make_controller
 
     with tempfile.TemporaryDirectory(prefix="frabs-bench-py2c-") as tmp:
         models = args.models or road_models(Path(tmp) / "models", "msnn", epochs=5)
         models = [str(m) for m in models]
         builds = {"generated": CStack(generate_c(models))}
         builds[args.rev] = CStack(source_at(args.rev, models, Path(tmp) / "old"))
-        car = VehicleParams()
-        drive = record(scenarios.load("test"), adaptive_controller(car, models), seed=0)
+        drive = record(scenarios.load("test"), make_controller("adaptive", models=models), seed=0)
     rows = np.arange(drive.meas.shape[0])
     full = (rows > 0) & (rows % builds["generated"].steps_per_ts == 0)
     best = {name: {"full": np.inf, "abs_only": np.inf} for name in builds}
