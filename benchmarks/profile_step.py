@@ -76,7 +76,9 @@ double prof_run(int kernel, double *snaps, long nsnap, long width, const double 
                 int64_t head = (int64_t)es[ES_HEAD];
                 double v = m[FRABS_MEAS_SPEED], theta = m[FRABS_MEAS_SLOPE];
 #if NET_TRIG
-                double cos_theta = cos(theta), sin_theta = sin(theta);
+                int64_t work_at = (int64_t)pe[EP_ES_WORK] + 2;
+                es[work_at - 2] = cos(theta);
+                es[work_at - 1] = sin(theta);
 #endif
                 for (i = 0; i < q; i++) {
                     int64_t net = (int64_t)pe[EP_MODELS + i * MODEL_FIELDS + ModelField_NET];
@@ -113,7 +115,7 @@ def _tail() -> tuple[str, str]:
     from frabs.estimation.layout import EP
 
     if hasattr(EP, "ES_WORK"):
-        return "1", "(int64_t)pe[EP_ES_WORK], v, theta, cos_theta, sin_theta"
+        return "1", "work_at, v, theta"
     return "0", "v, theta"
 
 
@@ -131,13 +133,13 @@ def _numba_kernels():
         def nets(pe, es, head, v, theta):
             pb_at, te_at, ring = int(pe[EP.ES_PB]), int(pe[EP.ES_TE]), int(pe[EP.RING])
             work_at = int(pe[work_field])
-            cos_theta, sin_theta = math.cos(theta), math.sin(theta)
+            work_at += 2
+            es[work_at - 2] = math.cos(theta)
+            es[work_at - 1] = math.sin(theta)
             out = 0.0
             for i in range(int(pe[EP.Q])):
                 net = int(pe[EP.MODELS + i * MODEL_FIELDS + ModelField.NET])
-                out += net_predict(
-                    pe, net, es, pb_at, te_at, ring, head, work_at, v, theta, cos_theta, sin_theta
-                )
+                out += net_predict(pe, net, es, pb_at, te_at, ring, head, work_at, v, theta)
             return out
     else:
 

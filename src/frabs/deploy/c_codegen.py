@@ -38,12 +38,11 @@ from numba2c.literals import precision as real_type
 #: one 1 ms step of the adaptive ABS, ``(p, s, meas, requested, command, flags)``.
 STACK_KERNEL = ("frabs.abs.guard", "guarded_adaptive_step", ("f8[:]",) * 6)
 #: The kernel of one net's C:
-#: ``net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta, cos_theta,
-#: sin_theta)``.
+#: ``net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta)``.
 NET_KERNEL = (
     "frabs.estimation.nets",
     "net_predict",
-    ("f8[:]", "i8", "f8[:]", "i8", "i8", "i8", "i8", "i8", "f8", "f8", "f8", "f8"),
+    ("f8[:]", "i8", "f8[:]", "i8", "i8", "i8", "i8", "i8", "f8", "f8"),
 )
 #: ``--precision`` -> the C type of the build's reals.
 PRECISIONS = {"double": "double", "single": "float"}

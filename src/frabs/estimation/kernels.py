@@ -263,13 +263,13 @@ def estimator_step(ep, es, brake_pedal, motor_torque, speed, slope, acc):
         head = int(es[ES.HEAD])
         pb_at = int(ep[EP.ES_PB])
         te_at = int(ep[EP.ES_TE])
-        work_at = int(ep[EP.ES_WORK])
-        cos_slope = math.cos(slope)
-        sin_slope = math.sin(slope)
+        work_at = int(ep[EP.ES_WORK]) + 2
+        es[work_at - 2] = math.cos(slope)  # once for the Q nets
+        es[work_at - 1] = math.sin(slope)
         for i in range(q):
             net = int(ep[EP.MODELS + i * MODEL_FIELDS + ModelField.NET])
             es[pred_at + i] = net_predict(
-                ep, net, es, pb_at, te_at, ring, head, work_at, speed, slope, cos_slope, sin_slope
+                ep, net, es, pb_at, te_at, ring, head, work_at, speed, slope
             )
     else:
         es[ES.GAP] += 1.0

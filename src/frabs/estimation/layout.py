@@ -84,7 +84,7 @@ EP = layout(
         ("ES_PB", 1, "es offset of the brake-pedal ring buffer (RING values)"),
         ("ES_TE", 1, "es offset of the motor-torque ring buffer (RING values)"),
         ("ES_HISTORY", 1, "es offset of the evidence history (WINDOW rows of Q values)"),
-        ("ES_WORK", 1, "es offset of the nets' scratch (2 RING values: the scaled windows)"),
+        ("ES_WORK", 1, "es offset of the nets' scratch: cos, sin of the slope, 2 RING values"),
         ("MODELS", 0, "first model row (model i at MODELS + i * MODEL_FIELDS); the header size"),
     ],
     doc="Header of the parameter array ``ep``.",

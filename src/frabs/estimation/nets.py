@@ -96,7 +96,7 @@ def _scaled_window(ep, net, es, pb_at, te_at, ring, start, work_at):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
-def _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, cos_theta, sin_theta, limited):
+def _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, limited):
     n = int(ep[net + NF.WINDOW])
     nb_ = int(ep[net + NF.NB])
     ne = int(ep[net + NF.NE])
@@ -151,7 +151,8 @@ def _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, cos_theta, sin_the
     denominator = 1.0 + 2.0 / m * (ep[net + NF.I_WF] / r_f**2 + ep[net + NF.I_WR] / r_r**2)
     a_model_brake = (t_f / r_f + t_br / r_r) / (m * denominator)
     num = (t_er / r_r - ep[net + NF.K_D] * v * v - ep[net + NF.C_V] * v) / m
-    num = num - g * ep[net + NF.C_R] * cos_theta - g * sin_theta
+    cos_theta = es[work_at - 2]
+    num = num - g * ep[net + NF.C_R] * cos_theta - g * es[work_at - 1]
     a_model_rest = num / denominator
     if limited:  # msnn-fl: smooth friction limit on the braking deceleration
         demand = max(-(a_model_brake + a_dd_brake), 0.0)
@@ -252,7 +253,7 @@ def _gpnn(ep, net, es, work_at, v, theta):
 
 
 @nb.njit(cache=True, _nrt=False, inline="always")
-def net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta, cos_theta, sin_theta):
+def net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta):
     """Predicted acceleration [m/s^2] of one net at the newest sample of the windows.
 
     Parameters
@@ -270,14 +271,14 @@ def net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta, cos_th
     head : int
         Ring index of the newest sample ``k``; the window is ``k-n+1 .. k``.
     work_at : int
-        Offset in ``es`` of ``2 n`` values of scratch (the scaled windows), overwritten.
+        Offset in ``es`` of ``2 n`` values of scratch (the scaled windows), overwritten;
+        ``es[work_at - 2]`` and ``es[work_at - 1]`` hold ``math.cos(theta)`` and
+        ``math.sin(theta)``, written once per step by the caller for all its nets (C's libm
+        calls are not merged across them).
     v : float
         Speed at ``k`` [m/s].
     theta : float
         Slope at ``k`` [rad].
-    cos_theta, sin_theta : float
-        ``math.cos(theta)``, ``math.sin(theta)``: computed once per step by the caller for
-        all its nets (C's libm calls are not merged across them).
 
     Notes
     -----
@@ -293,11 +294,9 @@ def net_predict(ep, net, es, pb_at, te_at, ring, head, work_at, v, theta, cos_th
     _scaled_window(ep, net, es, pb_at, te_at, ring, start, work_at)
     arch = int(ep[net + NF.ARCH])
     if arch == ARCH_MSNN:
-        return _msnn(
-            ep, net, es, pb_at, te_at, ring, start, work_at, v, cos_theta, sin_theta, False
-        )
+        return _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, False)
     if arch == ARCH_MSNN_FL:
-        return _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, cos_theta, sin_theta, True)
+        return _msnn(ep, net, es, pb_at, te_at, ring, start, work_at, v, True)
     if arch == ARCH_MSNN18:
         return _msnn18(ep, net, es, work_at, v, theta)
     if arch == ARCH_GPNN:

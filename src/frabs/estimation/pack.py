@@ -372,8 +372,8 @@ def pack_estimator(
     header[EP.ES_PB] = at
     header[EP.ES_TE] = at + ring
     header[EP.ES_WORK] = at + 2 * ring
-    header[EP.ES_HISTORY] = at + 4 * ring
-    header[EP.ES_SIZE] = at + 4 * ring + window * q
+    header[EP.ES_HISTORY] = at + 4 * ring + 2
+    header[EP.ES_SIZE] = at + 4 * ring + 2 + window * q
     blocks = []
     base = header.size
     for i, (net, info) in enumerate(zip(nets, infos, strict=True)):
