@@ -52,27 +52,28 @@ from frabs.paper.stages import authors, beta, campaigns, drives, networks, test_
 #: [%] and the stage's own count (``12/40 runs``, or None).
 Progress = Callable[[str, float, "str | None"], None]
 
-#: Each stage's wall time in a run [s] (docs/notes/speed-profile.md: ``--quick`` on
-#: 2026-12-25, the full run on 2026-12-24), the weights of the run's percent done: what
-#: lets the progress lines say the time left. ``ablation`` is ``campaign`` for another car.
+#: Each stage's wall time in a run [s] (measured 2026-12-25 on the quiet 2-core machine,
+#: docs/notes/speed-profile.md; the authors' logs' on 2026-12-24), the weights of the run's
+#: percent done: what lets the progress lines say the time left. ``ablation`` is
+#: ``campaign`` for another car.
 STAGE_SECONDS = {
     True: {
-        "training drives": 17,
-        "networks": 29,
-        "ABS tuning": 6,
-        "test drive": 62,
-        "ablation": 8,
+        "training drives": 10,
+        "networks": 6,
+        "ABS tuning": 1,
+        "test drive": 13,
+        "ablation": 7,
         "authors' logs": 30,
         "report": 1,
     },
     False: {
-        "training drives": 49,
-        "networks": 223,
-        "ABS tuning": 9,
-        "test drive": 149,
-        "ablation": 76,
+        "training drives": 19,
+        "networks": 52,
+        "ABS tuning": 1,
+        "test drive": 42,
+        "ablation": 22,
         "authors' logs": 63,
-        "report": 2,
+        "report": 1,
     },
 }
 #: What the jobs of each stage are, in its progress line.
