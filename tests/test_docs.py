@@ -255,7 +255,13 @@ class _Page:
             assert out.strip() and "Traceback" not in err, what
         elif argv[0] == "pip":
             assert argv[1] == "install", what
-            for name in argv[2:]:
+            names = iter(argv[2:])
+            for name in names:
+                if name in ("-c", "--constraint", "-r", "--requirement"):
+                    next(names, None)  # the option's file, not a package
+                    continue
+                if name.startswith("-"):
+                    continue
                 module = "frabs" if name == "." else name.split("[")[0].replace("-", "_")
                 assert importlib.util.find_spec(module) is not None, f"{what}: not installed"
         elif argv[0] == "dask":
