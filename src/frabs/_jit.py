@@ -97,7 +97,8 @@ def _names(node: ast.AST) -> set[str]:
     return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
 
 
-def _used_names(path: Path, name: str) -> set[str] | None:
+@functools.cache
+def _used_names(path: Path, name: str) -> frozenset[str] | None:
     """The global names the top-level function ``name`` of the module at ``path`` may
     read: those in its body and in the bodies of the module's functions it names,
     transitively, and those the module's own top-level code reads (its constants, records
@@ -127,7 +128,7 @@ def _used_names(path: Path, name: str) -> set[str] | None:
         found = _names(functions[current])
         used |= found
         todo.extend(found & functions.keys())
-    return used
+    return frozenset(used)
 
 
 def source_closure(path: Path, package: Path = _PACKAGE, function: str | None = None) -> list[Path]:

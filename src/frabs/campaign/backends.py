@@ -73,7 +73,9 @@ def run_local(
     runner.warm_up()  # compile here once (on a cold cache); the workers then load it
     if executor is not None:
         yield from _bounded(
-            lambda task: executor.submit(_pooled_task, task, controllers, threads), tasks, workers
+            lambda task: executor.submit(_task_with_controllers, task, controllers, threads),
+            tasks,
+            workers,
         )
         return
     context = multiprocessing.get_context("spawn")
@@ -111,12 +113,8 @@ def _bounded(submit: Callable[[dict], Future], tasks: list[dict], workers: int) 
             future.cancel()
 
 
-def _pooled_task(task: dict, controllers: dict, threads: int) -> Rows:
-    runner.warm_up()
-    return runner.run_task(task, controllers, threads)
-
-
-def _dask_task(task: dict, controllers: dict, threads: int) -> Rows:
+def _task_with_controllers(task: dict, controllers: dict, threads: int) -> Rows:
+    """A task whose controllers come with it (a caller's executor, a Dask cluster)."""
     runner.warm_up()
     return runner.run_task(task, controllers, threads)
 
@@ -169,7 +167,12 @@ def run_dask(tasks: list[dict], controllers: dict, *, client, threads: int = 1) 
     try:
         [shared] = client.scatter([controllers], broadcast=True, hash=False)
         futures = client.map(
-            _dask_task, tasks, controllers=shared, threads=threads, pure=False, retries=1
+            _task_with_controllers,
+            tasks,
+            controllers=shared,
+            threads=threads,
+            pure=False,
+            retries=1,
         )
         for future in as_completed(futures, loop=client.loop):
             yield future.result()
