@@ -26,9 +26,10 @@ Figures:
   [us], and ``frabs campaign --spec standard`` with ``--campaign-stops`` stops and the
   spec's 8 modes [s];
 * with ``--quick`` and ``--full``: ``frabs reproduce --quick`` and the full run [s];
-* with ``--edit-rule``: the first ``frabs simulate --v0 5`` after an edit of one constant of
-  one rule (``PEAK_DELAY`` of ``abs/peak.py`` set to a value no run had before, in a copy
-  of the tree's sources put first on ``PYTHONPATH``): what recompiles then [s]. The kernels
+* with ``--edit-rule`` (and ``--nets``): the first ``frabs simulate --v0 5 --abs adaptive``,
+  the controller that runs the rule, after an edit of one constant of one rule
+  (``PEAK_DELAY`` of ``abs/peak.py`` set to a value no run had before, in a copy of the
+  tree's sources put first on ``PYTHONPATH``): what recompiles then [s]. The kernels
   compiled for the edited copy are removed from the cache afterwards.
 """
 
@@ -159,12 +160,18 @@ def figures(args: argparse.Namespace) -> dict[str, tuple[str, bool, Callable[[Tr
     if args.full:
         out["reproduce (full) [s]"] = ("s", False, lambda t: _reproduce(t, quick=False))
     if args.edit_rule:
-        out["simulate after an edit of one rule [s]"] = ("s", False, _edit_rule)
+        if args.nets is None:
+            raise SystemExit("--edit-rule needs --nets: the adaptive ABS runs the edited rule")
+        out["adaptive simulate after an edit of one rule [s]"] = (
+            "s",
+            False,
+            lambda t: _edit_rule(t, args.nets),
+        )
     return out
 
 
-def _edit_rule(tree: Tree) -> float:
-    """Wall time of the first simulate after an edit of one rule's constant."""
+def _edit_rule(tree: Tree, nets: Path) -> float:
+    """Wall time of the first adaptive simulate after an edit of one rule's constant."""
     from frabs._jit import cache_root
 
     copy = tree.work / "edited"
@@ -180,7 +187,18 @@ def _edit_rule(tree: Tree) -> float:
     root = cache_root()
     before = set(root.iterdir()) if root.is_dir() else set()
     try:
-        wall, _ = tree.run("-m", "frabs", "simulate", "--v0", "5", env=env)
+        wall, _ = tree.run(
+            "-m",
+            "frabs",
+            "simulate",
+            "--v0",
+            "5",
+            "--abs",
+            "adaptive",
+            "--models",
+            *_nets(nets),
+            env=env,
+        )
     finally:
         for made in set(root.iterdir()) - before:
             shutil.rmtree(made, ignore_errors=True)

@@ -128,7 +128,7 @@ def test_bench_json_reports_the_four_runtimes(models, capsys):
     )
     assert code == 0
     data = one_json(out)
-    for key in ("step_us_torch", "step_us_onnx", "step_us_python", "step_us_c"):
+    for key in ("step_us_torch", "step_us_onnx", "step_us_python", "step_us_numba", "step_us_c"):
         assert math.isfinite(data[key]) and data[key] > 0, key
     assert data["q"] == 4 and data["steps_torch_onnx"] == 30
     assert data["full_steps"] == data["rows"] // 50 - 1  # the estimator's steps of the drive

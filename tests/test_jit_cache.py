@@ -123,12 +123,16 @@ def test_a_function_key_follows_what_the_function_can_reach(tmp_path):
     assert after["start"] == before["start"]
 
 
-def test_an_edit_of_a_rule_leaves_the_car_and_estimator_kernels_cached():
+def test_an_edit_of_a_rule_recompiles_its_controller_and_not_the_loop():
     loop = PACKAGE / "sim" / "loop.py"
+    entries = PACKAGE / "sim" / "entries.py"
     peak = PACKAGE / "abs" / "peak.py"
-    assert peak in _jit.source_closure(loop, function="drive")  # runs the rule: recompiles
-    for function in ("start", "finish"):  # never run the controller
-        assert peak not in _jit.source_closure(loop, function=function), function
+    for function in ("adaptive_entry", "onset_oracle_entry"):  # run the rule: recompile
+        assert peak in _jit.source_closure(entries, function=function), function
+    # the loop calls its controller by address: no controller's source is in its key
+    for function in ("run", "drive", "start", "finish"):
+        closure = _jit.source_closure(loop, function=function)
+        assert peak not in closure and PACKAGE / "abs" / "guard.py" not in closure, function
     for unaffected in ("vehicle/tire.py", "vehicle/dynamics.py", "estimation/kernels.py"):
         assert peak not in _jit.source_closure(PACKAGE / unaffected), unaffected
 

@@ -9,7 +9,7 @@ from frabs import scenarios
 from frabs.abs.outputs import Flag
 from frabs.errors import FrabsError
 from frabs.sim.controllers import make_controller
-from frabs.sim.hooks import Hook, controller_step
+from frabs.sim.hooks import controller_step, hook_of
 from frabs.sim.simulator import simulate
 from frabs.sim.stepper import PlantStepper
 
@@ -35,7 +35,7 @@ def test_a_controller_answering_from_outside_gives_simulates_run_bit_for_bit(sno
     command, flags = np.zeros(4), np.zeros(Flag.N)
     while not plant.done:
         readings, requested = plant.readings, plant.requested
-        hook = Hook(ctrl.kind, ctrl.params, state)
+        hook = hook_of(ctrl.kind, ctrl.params, state)
         controller_step(hook, readings, np.nan, requested, command, flags)
         plant.step(command, flags)
     result = plant.result()

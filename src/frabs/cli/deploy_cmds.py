@@ -366,6 +366,7 @@ def bench_cmd(
             ("PyTorch eager", payload["step_us_torch"], "the nets only"),
             ("onnxruntime", payload["step_us_onnx"], "the nets only"),
             ("numba from Python", payload["step_us_python"], "full step"),
+            ("numba, in the loop", payload["step_us_numba"], "full step, timed compiled"),
             ("generated C", payload["step_us_c"], "full step, timed in C"),
             ("paper, C++", payload["paper_us_one_net"], "one net"),
         )

@@ -102,6 +102,9 @@ def _run_with_progress(run, scenario, **kwargs):
     if not is_compiled():
         with compile_notice("the simulation loop"):
             warm_up()  # loads the loop (compiles it on a cold cache) before the bar starts
+    if kwargs.get("controller") is not None:
+        with compile_notice("the controller"):
+            kwargs["controller"].hook()  # loads its entry (compiles it after an edit)
     with progress_bar(f"simulating {scenario.name}", scenario.duration_s) as update:
         return run(scenario, progress=lambda done, total: update(done), **kwargs)
 

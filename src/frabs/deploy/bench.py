@@ -19,6 +19,10 @@ over those steps [µs]:
     behind the input guard, as the C's ``frabs_step``), called from Python once per
     1 ms step on the controller's own state, timed with ``perf_counter_ns``
     around each call (the dispatch from Python included).
+``step_us_numba``
+    The same numba step timed in compiled code, as the simulator's loop calls it (its
+    entry, :mod:`frabs.sim.entries`, by address) and as the C is timed: a compiled loop
+    over the rows with ``clock_gettime`` around each call, no Python in between.
 ``step_us_torch``
     The Q nets in PyTorch eager (``frabs.msnn.torch_models``: the fuzzy
     features in numpy, then the forward pass without autograd), one window
@@ -174,6 +178,53 @@ def time_python(
     return ns
 
 
+def _clock_gettime():
+    """libc's ``clock_gettime(clockid, struct timespec *)``, for compiled code."""
+    import ctypes
+    import ctypes.util
+
+    libc = ctypes.CDLL(ctypes.util.find_library("c"))
+    fn = libc.clock_gettime
+    fn.argtypes = [ctypes.c_int, ctypes.c_void_p]
+    fn.restype = ctypes.c_int
+    return fn
+
+
+_CLOCK_MONOTONIC = 1  # <time.h> on Linux
+
+
+def time_compiled(controller, meas: np.ndarray, requested: np.ndarray) -> np.ndarray:
+    """Nanoseconds of every call of the controller's entry (its numba step, as the loop
+    calls it) over the rows, timed in compiled code with ``clock_gettime`` around each call
+    (the C figure's clock); on a copy of the controller's state."""
+    import numba as nb
+
+    from frabs.abs.outputs import Flag
+    from frabs.sim.native import call_entry
+
+    clock = _clock_gettime()
+
+    @nb.njit  # not cached: the clock's address is this process's
+    def timed(entry, params, state, meas, requested, command, flags, ts, ns):
+        for k in range(meas.shape[0]):
+            clock(_CLOCK_MONOTONIC, ts.ctypes.data)
+            t0 = ts[0] * 1_000_000_000 + ts[1]
+            call_entry(entry, params, state, meas[k], np.nan, requested[k], command, flags)
+            clock(_CLOCK_MONOTONIC, ts.ctypes.data)
+            ns[k] = ts[0] * 1_000_000_000 + ts[1] - t0
+
+    hook = controller.hook()
+    meas = np.ascontiguousarray(meas, dtype=np.float64)
+    requested = np.ascontiguousarray(requested, dtype=np.float64)
+    command, flags = np.zeros(4), np.zeros(Flag.N)
+    ts, ns = np.zeros(2, np.int64), np.zeros(meas.shape[0], np.int64)
+    args = (hook.entry, hook.params, hook.state, meas, requested, command, flags, ts, ns)
+    timed(*args[:3], meas[:1], requested[:1], *args[5:8], ns[:1])  # compile: not timed
+    hook = controller.hook()
+    timed(hook.entry, hook.params, hook.state, *args[3:])
+    return ns.astype(float)
+
+
 def run_bench(
     models,
     params=None,
@@ -223,6 +274,7 @@ def run_bench(
     full = (rows > 0) & (rows % every == 0)  # the steps in which the estimator runs
     ns_c, mean_c, clock_c = stack.time_steps(rec.meas, rec.requested, passes)
     ns_py = time_python(python, rec.meas, rec.requested)
+    ns_numba = time_compiled(python, rec.meas, rec.requested)
     est_rows = rows[full][:steps]
     windows = [_series(rec.meas, est_rows, m.config.n) for m in nets]
     ns_torch = time_torch(nets, windows)
@@ -231,6 +283,8 @@ def run_bench(
         "step_us_torch": _median_us(ns_torch),
         "step_us_onnx": _median_us(ns_onnx),
         "step_us_python": _median_us(ns_py[full]),
+        "step_us_numba": _median_us(ns_numba[full]),
+        "step_us_numba_abs_only": _median_us(ns_numba[~full]),
         "step_us_c": _median_us(ns_c[:, full]),
         "step_us_c_p99": float(np.percentile(ns_c[:, full], 99)) / 1e3,
         "step_us_c_abs_only": _median_us(ns_c[:, ~full]),

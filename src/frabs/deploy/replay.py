@@ -5,7 +5,7 @@ import numba as nb
 import numpy as np
 
 from frabs.abs.outputs import Flag
-from frabs.sim.hooks import Hook, controller_step
+from frabs.sim.hooks import controller_step, hook_of
 from frabs.vehicle.measurements import Meas
 
 __doc__ = """Recorded controller inputs, and any loop controller replayed over them.
@@ -134,5 +134,5 @@ def replay(
     true_mu = np.ascontiguousarray(true_mu, dtype=np.float64)
     out = np.zeros((meas.shape[0], len(COLUMNS)))
     state = np.array(controller.state, dtype=np.float64, copy=True)
-    _replay(Hook(int(controller.kind), controller.params, state), meas, true_mu, requested, out)
+    _replay(hook_of(controller.kind, controller.params, state), meas, true_mu, requested, out)
     return out

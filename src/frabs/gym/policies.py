@@ -14,7 +14,7 @@ import numpy as np
 
 from frabs.abs.outputs import Flag
 from frabs.gym.env import _MEAS_AT, Obs
-from frabs.sim.hooks import Hook, controller_step
+from frabs.sim.hooks import controller_step, hook_of
 from frabs.vehicle.measurements import Meas
 
 
@@ -51,7 +51,7 @@ class ControllerPolicy:
         self._meas[_MEAS_AT] = obs[: Obs.REQUESTED]
         requested = np.ascontiguousarray(obs[Obs.REQUESTED : Obs.COMMAND])
         c = self.controller
-        hook = Hook(c.kind, c.params, self.state)
+        hook = hook_of(c.kind, c.params, self.state)
         controller_step(hook, self._meas, np.nan, requested, self._command, self._flags)
         fraction = np.divide(self._command, requested, out=np.ones(4), where=requested > 0.0)
         return (2.0 * np.clip(fraction, 0.0, 1.0) - 1.0).astype(np.float32)

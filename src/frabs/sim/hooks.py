@@ -18,7 +18,9 @@ makes it an oracle, and the probe ``paper-onset-oracle`` (the paper's scheme) is
 it at the onset of each hard braking (:func:`frabs.abs.choose.told_road`).
 
 Controllers are selected by an integer kind so the whole loop stays one
-compiled function.
+compiled function; the numba controllers are called by the address of their entry
+(:mod:`frabs.sim.entries`), which the hook carries, so that the loop's compiled code
+(and its compile key) holds none of theirs.
 """
 
 from __future__ import annotations
@@ -29,11 +31,9 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from frabs.abs.choose import told_road
-from frabs.abs.guard import Held, guarded_adaptive_step, guarded_standard_step
 from frabs.abs.outputs import Flag, no_flags
 from frabs.layout import layout
-from frabs.sim.native import call_c_step
+from frabs.sim.native import call_c_step, call_entry
 from frabs.vehicle.measurements import Meas
 
 CTRL_NONE = 0  # the brake torque follows the pedal
@@ -60,11 +60,34 @@ HookRecord = layout(
 
 
 class Hook(NamedTuple):
-    """The controller in the loop's hook: its kind and its parameter and state arrays."""
+    """The controller in the loop's hook: its kind, its parameter and state arrays, and the
+    address of its entry (:func:`hook_of`; 0 for a kind without one)."""
 
     kind: int
     params: np.ndarray
     state: np.ndarray  # moves with every step
+    entry: int
+
+
+#: The entry (:mod:`frabs.sim.entries`) of each numba controller kind.
+_ENTRIES = {
+    CTRL_STANDARD: "standard_entry",
+    CTRL_ADAPTIVE: "adaptive_entry",
+    CTRL_ONSET_ORACLE: "onset_oracle_entry",
+}
+
+
+def hook_of(kind: int, params: np.ndarray, state: np.ndarray) -> Hook:
+    """The loop's hook of a controller of ``kind`` on these arrays (``state`` moves)."""
+    kind = int(kind)
+    if kind not in _ENTRIES:
+        return Hook(kind, params, state, 0)
+    # Here, not at the top: the loop's kernels must not depend on the controllers'
+    # sources (their compile keys, frabs._jit), and a command that simulates nothing
+    # does not load the controllers.
+    from frabs.sim import entries
+
+    return Hook(kind, params, state, entries.address(_ENTRIES[kind]))
 
 
 @dataclass(frozen=True)
@@ -85,22 +108,15 @@ class Controller:
 
     def hook(self) -> Hook:
         """The loop's hook of a run of this controller (on a copy of its state)."""
-        return Hook(self.kind, self.params, self.state.copy())
+        return hook_of(self.kind, self.params, self.state.copy())
 
 
 @nb.njit(cache=True, inline="always")  # once a step in the loop
 def controller_step(hook, meas, true_mu, requested, command, flags):
     """Fill ``command`` (brake torque per wheel [N m], >= 0) and ``flags``."""
     kind, params, state = hook.kind, hook.params, hook.state
-    if kind == CTRL_STANDARD:
-        guarded_standard_step(params, state, meas, true_mu, requested, command, flags)
-        return
-    if kind == CTRL_ADAPTIVE:
-        guarded_adaptive_step(params, state, meas, requested, command, flags)
-        return
-    if kind == CTRL_ONSET_ORACLE:  # a reference probe: told the road at the onset
-        told_road(params, state[Held.N :], meas, true_mu)
-        guarded_adaptive_step(params, state, meas, requested, command, flags)
+    if hook.entry != 0:  # the standard, adaptive and onset-oracle controllers
+        call_entry(hook.entry, params, state, meas, true_mu, requested, command, flags)
         return
     if kind == CTRL_C:
         call_c_step(int(params[0]), state, meas, requested, command, flags)

@@ -17,6 +17,11 @@ The callee has the C signature of ``frabs_step_meas`` in the generated header::
 
     unsigned frabs_step_meas(frabs_state *st, const double *meas,
                              const double *requested, double *command, double *flags);
+
+:func:`call_entry` calls the loop's numba controllers the same way, by the address of
+their C-callable entry (:mod:`frabs.sim.entries`), so that the loop's compiled code does
+not depend on the controllers' sources: an edit of one ABS rule recompiles that
+controller, not the loop around it.
 """
 
 _ARGS = 5  # state, meas, requested, command, flags
@@ -41,22 +46,61 @@ def call_c_step(typingctx, address, state, meas, requested, command, flags):
         The step's status bits (``FRABS_OK`` = 0).
     """
     arrays = (state, meas, requested, command, flags)
-    if not isinstance(address, types.Integer):
+    if not isinstance(address, types.Integer) or not all(map(_is_vector, arrays)):
         return None
-    for array in arrays:
-        if not (isinstance(array, types.Array) and array.ndim == 1 and array.layout == "C"):
-            return None
-        if array.dtype != types.float64:
-            return None
     sig = types.int32(address, *arrays)
 
     def codegen(context, builder, signature, args):
-        pointers = []
-        for ty, value in zip(signature.args[1:], args[1:], strict=True):
-            pointers.append(context.make_array(ty)(context, builder, value).data)
-        double_ptr = ir.DoubleType().as_pointer()
-        fnty = ir.FunctionType(ir.IntType(32), [double_ptr] * _ARGS)
+        types_, values = signature.args[1:], args[1:]
+        pointers = [_data(context, builder, ty, v) for ty, v in zip(types_, values, strict=True)]
+        fnty = ir.FunctionType(ir.IntType(32), [_DOUBLE_PTR] * _ARGS)
         fn = builder.inttoptr(args[0], fnty.as_pointer())
         return builder.call(fn, pointers)
 
     return sig, codegen
+
+
+@intrinsic
+def call_entry(typingctx, address, params, state, meas, true_mu, requested, command, flags):
+    """The controller entry at ``address`` (:data:`frabs.sim.entries.ENTRY_SIGNATURE`) on
+    these arrays: ``(params, len(params), state, len(state), meas, true_mu, requested,
+    command, flags)``, each array as its ``double *`` (1-d, contiguous float64)."""
+    arrays = (params, state, meas, requested, command, flags)
+    if not isinstance(address, types.Integer) or not all(map(_is_vector, arrays)):
+        return None
+    if not isinstance(true_mu, types.Float):
+        return None
+    sig = types.void(address, params, state, meas, true_mu, requested, command, flags)
+
+    def codegen(context, builder, signature, args):
+        ty = signature.args
+        p, s = (context.make_array(ty[i])(context, builder, args[i]) for i in (1, 2))
+        rest = [_data(context, builder, ty[i], args[i]) for i in (3, 5, 6, 7)]
+        true_mu = context.cast(builder, args[4], ty[4], types.float64)
+        n = context.get_value_type(types.intp)
+        fnty = ir.FunctionType(
+            ir.VoidType(),
+            [_DOUBLE_PTR, n, _DOUBLE_PTR, n, _DOUBLE_PTR, ir.DoubleType()] + [_DOUBLE_PTR] * 3,
+        )
+        fn = builder.inttoptr(args[0], fnty.as_pointer())
+        builder.call(fn, [p.data, p.nitems, s.data, s.nitems, rest[0], true_mu, *rest[1:]])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+_DOUBLE_PTR = ir.DoubleType().as_pointer()
+
+
+def _is_vector(ty) -> bool:
+    """A 1-d contiguous float64 array: what a ``double *`` stands for."""
+    return (
+        isinstance(ty, types.Array)
+        and ty.ndim == 1
+        and ty.layout == "C"
+        and (ty.dtype == types.float64)
+    )
+
+
+def _data(context, builder, ty, value):
+    return context.make_array(ty)(context, builder, value).data

@@ -33,7 +33,7 @@ import numpy as np
 from frabs.errors import FrabsError
 from frabs.scenarios import Scenario
 from frabs.sim import loop as _loop
-from frabs.sim.hooks import CTRL_EXTERNAL, Controller, Hook
+from frabs.sim.hooks import CTRL_EXTERNAL, Controller, hook_of
 from frabs.sim.simulator import DEFAULT_DT, LoopArrays, SimResult
 from frabs.vehicle.plant import Plant
 from frabs.vehicle.states import KAPPA0, S
@@ -214,7 +214,7 @@ class PlantStepper:
 
     def _drive(self, kind, params, state, steps, until_braking) -> int:
         a = self._arrays
-        hook = Hook(kind, params, state)
+        hook = hook_of(kind, params, state)
         return _loop.drive(a.scene, a.run_state, hook, a.out, steps, until_braking)
 
     def _direct_braking(self) -> bool:

@@ -249,7 +249,7 @@ def _relax(y, rate, forcing, h):
     return y * decay + forcing * (1.0 - decay) / rate
 
 
-@nb.njit(cache=True)  # not inlined: an edit of the ABS then recompiles the loop, not the car
+@nb.njit(cache=True)  # not inlined: an edit of the loop then recompiles the loop, not the car
 def step(x, u, vp, tp, mu, slope, h, w):
     """Advance the state ``x`` in place by one fixed step ``h`` [s].
 
