@@ -7,7 +7,8 @@ back in the order of the jobs, so they do not depend on how many workers ran the
 
 Figures are drawn in the main process and saved (rendered to PNG and SVG, the costly
 part) on the workers, between the stages' jobs (:func:`save_figure`); the run waits for
-them before its report (:func:`settle`).
+them before its report (:func:`settle`). A stage's own serial work (reading its telemetry
+back, one more run) goes to a worker too (:func:`submit`) while this process draws.
 """
 
 from __future__ import annotations
@@ -126,6 +127,21 @@ def shared(workers: int) -> Iterator[Pool]:
 def executor() -> Executor | None:
     """The shared pool's worker processes, if a pool is shared and has workers."""
     return _SHARED[-1].executor() if _SHARED else None
+
+
+def submit(fn: Callable[..., Any], *args: Any) -> Future:
+    """``fn(*args)`` on the shared pool's workers, queued behind the jobs already given, as
+    a future of its result, so that this process can go on meanwhile (computed here and
+    now without a pool)."""
+    executor = _SHARED[-1].executor() if _SHARED else None
+    if executor is not None:
+        return executor.submit(fn, *args)
+    done: Future = Future()
+    try:
+        done.set_result(fn(*args))
+    except Exception as error:  # raised by result(), as a worker's would be
+        done.set_exception(error)
+    return done
 
 
 def save_figure(fig, path: str | Path, formats: tuple[str, ...] = ("png",)) -> None:

@@ -178,14 +178,14 @@ def _run(out: Path, settings: Settings, report: Progress) -> dict[str, Any]:
         pool.counting(progress.within),  # each stage's jobs move its share
     ):
         _stages(out, settings, progress, results)
-    progress.stage("report")
-    results["skipped"] = skipped(settings)
-    _observability_figure(out, results)
-    results["claims"] = claims.build(results)
-    clean = _jsonable(results)
-    (out / "results.json").write_text(json.dumps(clean, indent=1, sort_keys=True) + "\n")
-    (out / RUN_FILE).write_text(json.dumps(run, indent=1, sort_keys=True) + "\n")
-    build.write_report(out, clean, run)
+        progress.stage("report")
+        results["skipped"] = skipped(settings)
+        _observability_figure(out, results)  # rendered on a worker meanwhile
+        results["claims"] = claims.build(results)
+        clean = _jsonable(results)
+        (out / "results.json").write_text(json.dumps(clean, indent=1, sort_keys=True) + "\n")
+        (out / RUN_FILE).write_text(json.dumps(run, indent=1, sort_keys=True) + "\n")
+    build.write_report(out, clean, run)  # after every figure is saved: it embeds them
     progress.finished()
     return {"results": clean, "wall_s": time.perf_counter() - start}
 
@@ -246,7 +246,9 @@ def _observability_figure(out: Path, results: dict) -> None:
     authors_found = (results.get("authors") or {}).get("observability")
     if authors_found:
         panels["the authors' car (their logs)"] = authors_found
-    plots.save(plots.observability(panels), out / "figures" / "fig_observability", ("png", "svg"))
+    pool.save_figure(
+        plots.observability(panels), out / "figures" / "fig_observability", ("png", "svg")
+    )
 
 
 def _jsonable(value: Any) -> Any:

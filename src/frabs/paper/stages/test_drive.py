@@ -14,7 +14,7 @@ from typing import Any
 from frabs import scenarios
 from frabs.campaign.seeds import run_seed
 from frabs.paper import published
-from frabs.paper.pool import map_jobs, save_figure
+from frabs.paper.pool import map_jobs, save_figure, submit
 from frabs.paper.settings import MAIN, ROAD_MODEL, STIFFNESS, Settings, folder
 from frabs.road import road_classes, road_names
 from frabs.sim.simulator import simulate
@@ -54,12 +54,14 @@ def run(settings: Settings, out: Path, nets: dict, abs_table) -> dict[str, Any]:
     model_dirs = [out / d for d in nets["sweep_models"][MAIN][0]]
     modes = (*road_names(), *TEST_EXTRA_MODES, *sweep.estimating_modes()[3:])
     main = pairs[MAIN]
+    # on the workers while this process makes the tables and draws the figures
+    observed = submit(_observability, settings, out, nets)
+    onset = submit(_paper_onset, settings, scen, abs_table, model_dirs, noise[0])
     result = {
         "table4": [_table4_row(m, figure[m], scen) for m in (*road_names(), *TEST_EXTRA_MODES)],
         "paper_table4": published.TABLE4,
         "estimation": figure["paper"]["replay"],
         "online_selection": figure["paper"]["selection"],
-        "paper_onset": _paper_onset(settings, scen, abs_table, model_dirs, noise[0]),
         "seeds": {
             "net_seeds": settings.net_seeds,
             "noise_seeds": settings.noise_seeds,
@@ -75,7 +77,8 @@ def run(settings: Settings, out: Path, nets: dict, abs_table) -> dict[str, Any]:
     _figures(settings, out, figure, model_dirs, main, modes)
     if STIFFNESS in pairs:
         result[STIFFNESS] = _stiffness(settings, pairs[STIFFNESS], modes, scen, nets)
-    result["observability"] = _observability(settings, out, nets)
+    result["paper_onset"] = onset.result()
+    result["observability"] = observed.result()
     return result
 
 
