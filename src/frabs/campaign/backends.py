@@ -33,7 +33,7 @@ _WORKER: dict[str, Any] = {}
 
 def run_serial(tasks: list[dict], controllers: dict, *, threads: int = 1) -> Iterator[Rows]:
     """Run the tasks one after another in this process."""
-    runner.warm_up()
+    runner.warm_up(controllers)
     for task in tasks:
         yield runner.run_task(task, controllers, threads)
 
@@ -42,7 +42,7 @@ def _init_worker(controllers: dict, threads: int, parent: int) -> None:
     _WORKER["controllers"] = controllers
     _WORKER["threads"] = threads
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
-    runner.warm_up()
+    runner.warm_up(controllers)
 
 
 def _watch_parent(parent: int) -> None:
@@ -70,7 +70,7 @@ def run_local(
     which the controllers go with each task (a few hundred kB: far less than a spawn)."""
     if workers < 1:
         raise FrabsError(f"--workers must be at least 1, got {workers}")
-    runner.warm_up()  # compile here once (on a cold cache); the workers then load it
+    runner.warm_up(controllers)  # compile here once (on a cold cache); the workers load it
     if executor is not None:
         yield from _bounded(
             lambda task: executor.submit(_task_with_controllers, task, controllers, threads),

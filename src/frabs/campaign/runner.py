@@ -267,11 +267,14 @@ def stop_plant(item: dict[str, Any], car=None):
     return build_plant(item.get("plant") or nominal_draw(), car)
 
 
-def warm_up() -> None:
-    """Load (or compile, on a cold cache) the simulation loop and the tire curve here."""
+def warm_up(controllers: dict | None = None) -> None:
+    """Load (or compile, on a cold cache) the simulation loop, the entries of the
+    ``controllers`` (mode -> Controller) and the tire curve here."""
     from frabs.sim.simulator import is_compiled
     from frabs.sim.simulator import warm_up as load_loop
 
     if not is_compiled():
         load_loop()
+    for controller in (controllers or {}).values():
+        controller.hook()  # its entry: compiled once per process, then cached
     peak_friction(1.0)

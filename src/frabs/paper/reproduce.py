@@ -153,6 +153,7 @@ def _run(out: Path, settings: Settings, report: Progress) -> dict[str, Any]:
     from frabs._jit import compile_notice
     from frabs.paper import claims
     from frabs.report import build
+    from frabs.sim import entries
     from frabs.sim.simulator import warm_up
 
     start = time.perf_counter()
@@ -170,14 +171,15 @@ def _run(out: Path, settings: Settings, report: Progress) -> dict[str, Any]:
         car = settings.the_car
         results["car"] = {**car.identity(), "label": car.label, "source": car.vehicle_source}
     progress.stage("training drives")
-    with compile_notice("the simulation loop"):
-        warm_up()  # compiled (or loaded) here once, before the workers load it
     with (
-        compile_notice("kernels"),  # those the stages need
-        pool.shared(settings.workers),
+        pool.shared(settings.workers),  # spawned first: the workers import meanwhile
         pool.counting(progress.within),  # each stage's jobs move its share
     ):
-        _stages(out, settings, progress, results)
+        with compile_notice("the simulation loop"):
+            warm_up()  # compiled (or loaded) here once, before the workers load them
+            entries.load_all()  # the controllers' entries
+        with compile_notice("kernels"):  # those the stages need
+            _stages(out, settings, progress, results)
         progress.stage("report")
         results["skipped"] = skipped(settings)
         _observability_figure(out, results)  # rendered on a worker meanwhile

@@ -83,4 +83,11 @@ def address(name: str) -> int:
     return nb.cfunc(ENTRY_SIGNATURE, cache=True)(_ENTRIES[name]).address
 
 
+def load_all() -> None:
+    """Compile (or load from the cache) every entry here, before worker processes need
+    them: on a cold cache they would each compile the same ones."""
+    for name in _ENTRIES:
+        address(name)
+
+
 _ENTRIES = {f.__name__: f for f in (standard_entry, adaptive_entry, onset_oracle_entry)}
