@@ -36,6 +36,7 @@ import json
 import math
 import time
 from collections.abc import Callable
+from concurrent.futures import Future
 from pathlib import Path
 from typing import Any
 
@@ -175,11 +176,13 @@ def _run(out: Path, settings: Settings, report: Progress) -> dict[str, Any]:
         pool.shared(settings.workers),  # spawned first: the workers import meanwhile
         pool.counting(progress.within),  # each stage's jobs move its share
     ):
+        # compiled (or loaded) once, before the workers load them: the controllers' entries
+        # on a worker, beside the loop here (two compiles at once on a cold cache)
+        loaded = pool.submit(entries.load_all)
         with compile_notice("the simulation loop"):
-            warm_up()  # compiled (or loaded) here once, before the workers load them
-            entries.load_all()  # the controllers' entries
+            warm_up()
         with compile_notice("kernels"):  # those the stages need
-            _stages(out, settings, progress, results)
+            _stages(out, settings, progress, results, loaded)
         progress.stage("report")
         results["skipped"] = skipped(settings)
         _observability_figure(out, results)  # rendered on a worker meanwhile
@@ -192,12 +195,16 @@ def _run(out: Path, settings: Settings, report: Progress) -> dict[str, Any]:
     return {"results": clean, "wall_s": time.perf_counter() - start}
 
 
-def _stages(out: Path, settings: Settings, progress: RunProgress, results: dict) -> None:
-    """Every stage in order, each writing its section of ``results``."""
+def _stages(
+    out: Path, settings: Settings, progress: RunProgress, results: dict, loaded: Future
+) -> None:
+    """Every stage in order, each writing its section of ``results``; ``loaded`` is done
+    when the controllers' entries are compiled (the drives and the trainings run none)."""
     data = drives.run(settings, out)
     results["training"] = data["rows"]
     progress.stage("networks")
     results["networks"] = networks.run(settings, out, data)
+    loaded.result()
     progress.stage("ABS tuning")
     table, search = beta.table(  # the search moves the bar within its stage
         settings, out, lambda done, total: progress.within(done, total, "candidates")
