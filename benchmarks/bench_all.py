@@ -22,9 +22,10 @@ Figures:
   --abs dry``) [x];
 * the Gymnasium environment's steps per second (``benchmarks/bench_gym.py``, frame skip 1);
 * with ``--nets DIR`` (the nets ``m-dry m-wet m-snow m-ice``): one full adaptive step
-  (Q nets + MSPRT + four FSMs) called from Python and in the generated C (``frabs bench``)
-  [us], and ``frabs campaign --spec standard`` with ``--campaign-stops`` stops and the
-  spec's 8 modes [s];
+  (Q nets + MSPRT + four FSMs) called from Python, timed in compiled code as the loop calls
+  it (NaN for a tree whose ``frabs bench`` lacks that figure) and in the generated C
+  (``frabs bench``) [us], and ``frabs campaign --spec standard`` with ``--campaign-stops``
+  stops and the spec's 8 modes [s];
 * with ``--quick`` and ``--full``: ``frabs reproduce --quick`` and the full run [s];
 * with ``--edit-rule`` (and ``--nets``): the first ``frabs simulate --v0 5 --abs adaptive``,
   the controller that runs the rule, after an edit of one constant of one rule
@@ -144,6 +145,11 @@ def figures(args: argparse.Namespace) -> dict[str, tuple[str, bool, Callable[[Tr
             False,
             lambda t: _bench(t, args.nets)["step_us_python"],
         )
+        out["adaptive step, numba timed compiled [us]"] = (
+            "us",
+            False,
+            lambda t: _bench(t, args.nets).get("step_us_numba", float("nan")),  # NaN: not there
+        )
         out["adaptive step, generated C [us]"] = (
             "us",
             False,
@@ -216,7 +222,7 @@ _BENCH: dict[tuple[str, int], dict] = {}
 
 
 def _bench(tree: Tree, nets: Path) -> dict:
-    """``frabs bench`` once per tree and repetition (both step figures come from one run)."""
+    """``frabs bench`` once per tree and repetition (the step figures come from one run)."""
     key = (tree.name, tree.repetition)
     if key not in _BENCH:
         _BENCH[key] = tree.frabs_json("bench", *_nets(nets), "--steps", "100")[1]
