@@ -100,15 +100,16 @@ class Tree:
         self.env.pop("PYTHONPATH", None)
         self.repetition = 0
 
-    def run(self, *args: str, env: dict | None = None) -> tuple[float, str]:
-        """Wall time [s] and stdout of ``python ARGS`` (a failure stops the benchmark)."""
+    def run(self, *args: str, env: dict | None = None, refused: bool = False) -> tuple[float, str]:
+        """Wall time [s] and stdout of ``python ARGS``; an exit other than 0 (2, a refusal,
+        with ``refused``) stops the benchmark."""
         start = time.perf_counter()
         done = subprocess.run(
             [self.python, *args], capture_output=True, text=True, cwd=self.work,
             env=env or self.env,
         )  # fmt: skip
         wall = time.perf_counter() - start
-        if done.returncode not in (0, 2):
+        if done.returncode != (2 if refused else 0):
             raise SystemExit(f"{self.name}: {' '.join(args)} failed:\n{done.stderr[-2000:]}")
         return wall, done.stdout
 
@@ -128,7 +129,7 @@ def figures(args: argparse.Namespace) -> dict[str, tuple[str, bool, Callable[[Tr
         "frabs simulate --road mars (refused) [s]": (
             "s",
             False,
-            lambda t: t.run("-m", "frabs", "simulate", "--road", "mars")[0],
+            lambda t: t.run("-m", "frabs", "simulate", "--road", "mars", refused=True)[0],
         ),
         "simulator real-time factor, test drive, dry ABS [x]": (
             "x",
@@ -201,7 +202,6 @@ def _edit_rule(tree: Tree, nets: Path) -> float:
             "5",
             "--abs",
             "adaptive",
-            "--models",
             *_nets(nets),
             env=env,
         )
