@@ -262,7 +262,8 @@ class _Page:
                     continue
                 if name.startswith("-"):
                     continue
-                module = "frabs" if name == "." else name.split("[")[0].replace("-", "_")
+                base = name.split("[")[0]  # '.[train,mdf]': this package with extras
+                module = "frabs" if base in (".", "-e") else base.replace("-", "_")
                 assert importlib.util.find_spec(module) is not None, f"{what}: not installed"
         elif argv[0] == "dask":
             self.servers.append(
