@@ -213,15 +213,18 @@ def time_compiled(controller, meas: np.ndarray, requested: np.ndarray) -> np.nda
             clock(_CLOCK_MONOTONIC, ts.ctypes.data)
             ns[k] = ts[0] * 1_000_000_000 + ts[1] - t0
 
-    hook = controller.hook()
     meas = np.ascontiguousarray(meas, dtype=np.float64)
     requested = np.ascontiguousarray(requested, dtype=np.float64)
     command, flags = np.zeros(4), np.zeros(Flag.N)
     ts, ns = np.zeros(2, np.int64), np.zeros(meas.shape[0], np.int64)
-    args = (hook.entry, hook.params, hook.state, meas, requested, command, flags, ts, ns)
-    timed(*args[:3], meas[:1], requested[:1], *args[5:8], ns[:1])  # compile: not timed
-    hook = controller.hook()
-    timed(hook.entry, hook.params, hook.state, *args[3:])
+
+    def replay(rows: int) -> None:  # from the controller's initial state
+        hook = controller.hook()
+        step = (hook.entry, hook.params, hook.state)
+        timed(*step, meas[:rows], requested[:rows], command, flags, ts, ns[:rows])
+
+    replay(1)  # compiles the timing loop: not timed
+    replay(meas.shape[0])
     return ns.astype(float)
 
 

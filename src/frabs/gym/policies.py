@@ -14,7 +14,7 @@ import numpy as np
 
 from frabs.abs.outputs import Flag
 from frabs.gym.env import _MEAS_AT, Obs
-from frabs.sim.hooks import controller_step, hook_of
+from frabs.sim.hooks import controller_step
 from frabs.vehicle.measurements import Meas
 
 
@@ -37,21 +37,24 @@ class ControllerPolicy:
 
     def __init__(self, controller):
         self.controller = controller
-        self.state = controller.state.copy()
+        self._hook = controller.hook()  # on a copy of its state
         self._meas = np.zeros(Meas.N)
         self._command = np.zeros(4)
         self._flags = np.zeros(Flag.N)
 
+    @property
+    def state(self) -> np.ndarray:
+        """The controller's state, moved by every step."""
+        return self._hook.state
+
     def reset(self) -> None:
         """A fresh controller state (a new stop)."""
-        self.state = self.controller.state.copy()
+        self._hook = self.controller.hook()
 
     def __call__(self, obs) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float64)
         self._meas[_MEAS_AT] = obs[: Obs.REQUESTED]
         requested = np.ascontiguousarray(obs[Obs.REQUESTED : Obs.COMMAND])
-        c = self.controller
-        hook = hook_of(c.kind, c.params, self.state)
-        controller_step(hook, self._meas, np.nan, requested, self._command, self._flags)
+        controller_step(self._hook, self._meas, np.nan, requested, self._command, self._flags)
         fraction = np.divide(self._command, requested, out=np.ones(4), where=requested > 0.0)
         return (2.0 * np.clip(fraction, 0.0, 1.0) - 1.0).astype(np.float32)

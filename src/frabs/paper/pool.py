@@ -133,9 +133,9 @@ def submit(fn: Callable[..., Any], *args: Any) -> Future:
     """``fn(*args)`` on the shared pool's workers, queued behind the jobs already given, as
     a future of its result, so that this process can go on meanwhile (computed here and
     now without a pool)."""
-    executor = _SHARED[-1].executor() if _SHARED else None
-    if executor is not None:
-        return executor.submit(fn, *args)
+    workers = executor()
+    if workers is not None:
+        return workers.submit(fn, *args)
     done: Future = Future()
     try:
         done.set_result(fn(*args))
@@ -149,7 +149,7 @@ def save_figure(fig, path: str | Path, formats: tuple[str, ...] = ("png",)) -> N
     without one): the figure crosses as a pickle and is closed here."""
     from frabs import plots
 
-    if not _SHARED or _SHARED[-1].executor() is None:
+    if executor() is None:
         plots.save(fig, path, formats)
         return
     blob = pickle.dumps(fig)

@@ -73,17 +73,23 @@ def call_entry(typingctx, address, params, state, meas, true_mu, requested, comm
     sig = types.void(address, params, state, meas, true_mu, requested, command, flags)
 
     def codegen(context, builder, signature, args):
-        ty = signature.args
-        p, s = (context.make_array(ty[i])(context, builder, args[i]) for i in (1, 2))
-        rest = [_data(context, builder, ty[i], args[i]) for i in (3, 5, 6, 7)]
-        true_mu = context.cast(builder, args[4], ty[4], types.float64)
+        at, p, s, m, mu, r, c, f = args
+        ty = dict(zip(("p", "s", "m", "mu", "r", "c", "f"), signature.args[1:], strict=True))
+        p = context.make_array(ty["p"])(context, builder, p)
+        s = context.make_array(ty["s"])(context, builder, s)
+        meas, requested, command, flags = (
+            _data(context, builder, ty[k], v) for k, v in (("m", m), ("r", r), ("c", c), ("f", f))
+        )
+        true_mu = context.cast(builder, mu, ty["mu"], types.float64)
         n = context.get_value_type(types.intp)
         fnty = ir.FunctionType(
             ir.VoidType(),
             [_DOUBLE_PTR, n, _DOUBLE_PTR, n, _DOUBLE_PTR, ir.DoubleType()] + [_DOUBLE_PTR] * 3,
         )
-        fn = builder.inttoptr(args[0], fnty.as_pointer())
-        builder.call(fn, [p.data, p.nitems, s.data, s.nitems, rest[0], true_mu, *rest[1:]])
+        fn = builder.inttoptr(at, fnty.as_pointer())
+        builder.call(
+            fn, [p.data, p.nitems, s.data, s.nitems, meas, true_mu, requested, command, flags]
+        )
         return context.get_dummy_value()
 
     return sig, codegen
@@ -98,7 +104,7 @@ def _is_vector(ty) -> bool:
         isinstance(ty, types.Array)
         and ty.ndim == 1
         and ty.layout == "C"
-        and (ty.dtype == types.float64)
+        and ty.dtype == types.float64
     )
 
 
